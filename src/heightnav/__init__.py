@@ -1,0 +1,14 @@
+"""heightnav: robot navigation in crowded and constrained spaces (HEIGHT), with a fast
+batched simulator, Gymnasium adapters, baselines and deployment tools.
+
+Importing the package registers the Gymnasium id ``heightnav/CrowdNav-v0``; the numba
+kernels compile (or load from cache) on first use, not at import.
+"""
+
+from .config import ConfigError, ScenarioConfig, default_config, load_scenario
+from .sim.gym import register_envs
+
+__version__ = "0.1.0"
+__all__ = ["ConfigError", "ScenarioConfig", "default_config", "load_scenario", "__version__"]
+
+register_envs()

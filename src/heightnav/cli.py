@@ -1,0 +1,115 @@
+"""The ``heightnav`` command: ``heightnav <subcommand> --help`` for each."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .policies import make
+    from .sim.env import BatchedNavEnv
+    from .viz.render import record_episode, save_frames
+
+    env = BatchedNavEnv(args.scenario, num_envs=1, autoreset=False)
+    policy = make("goal_seeker", env)
+    print(f"heightnav demo: scenario {env.cfg.name!r}, seed {args.seed}, policy goal_seeker "
+          "(a simple model-based controller; a trained HEIGHT policy will replace it)")
+    frames, record = record_episode(env, policy, args.seed)
+    out = save_frames(frames, args.out)
+    print(f"episode: {record.get('outcome', 'unfinished')} after {record.get('steps', '?')} "
+          f"steps, path {record.get('path_length', float('nan')):.2f} m -> {out}")
+    return 0
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from .policies import make
+    from .sim.env import BatchedNavEnv
+    from .viz.render import record_episode, save_frames
+
+    env = BatchedNavEnv(args.scenario, num_envs=1, overrides=args.set, autoreset=False)
+    policy = make(args.policy, env)
+    frames, record = record_episode(env, policy, args.seed, args.max_steps)
+    out = save_frames(frames, args.out, fps=args.fps)
+    print(json.dumps({"out": str(out), "frames": len(frames), **record}, default=str))
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.what != "sim":
+        print(f"unknown benchmark {args.what!r}", file=sys.stderr)
+        return 2
+    from .bench import bench_sim
+
+    sizes = [int(x) for x in args.batch_sizes.split(",")]
+    bench_sim(args.scenario, sizes, args.steps, reference=not args.no_reference,
+              reference_steps=args.reference_steps)
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from .config import load_scenario, scenario_names
+
+    for name in scenario_names():
+        cfg = load_scenario(name)
+        print(f"{name:18s} humans {cfg.humans.count_min}-{cfg.humans.count_max}  "
+              f"obstacles {cfg.obstacles.count_min}-{cfg.obstacles.count_max}")
+    if args.show:
+        import yaml
+
+        print(yaml.safe_dump(load_scenario(args.show).to_dict(), sort_keys=False))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="heightnav", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("demo", help="run one episode and write a GIF")
+    d.add_argument("--scenario", default="train")
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--out", default="heightnav_demo.gif")
+    d.set_defaults(func=_cmd_demo)
+
+    r = sub.add_parser("render", help="render one seeded episode (.gif, .mp4, .png strip)")
+    r.add_argument("--scenario", default="train", help="shipped name or YAML path")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--policy", default="goal_seeker")
+    r.add_argument("--out", default="episode.gif")
+    r.add_argument("--fps", type=int, default=10)
+    r.add_argument("--max-steps", type=int, default=None)
+    r.add_argument("--set", nargs="*", default=None, metavar="SECTION.FIELD=VALUE",
+                   help="scenario overrides, e.g. humans.count_max=12")
+    r.set_defaults(func=_cmd_render)
+
+    b = sub.add_parser("bench", help="benchmarks: 'sim' = simulator throughput")
+    b.add_argument("what", choices=["sim"])
+    b.add_argument("--scenario", default="train")
+    b.add_argument("--batch-sizes", default="1,16,64,256")
+    b.add_argument("--steps", type=int, default=20000,
+                   help="env-steps to time per batch size (at least 20 batch steps)")
+    b.add_argument("--no-reference", action="store_true",
+                   help="skip the reference-style (pyrvo + PyBullet) stepping")
+    b.add_argument("--reference-steps", type=int, default=300)
+    b.set_defaults(func=_cmd_bench)
+
+    s = sub.add_parser("scenarios", help="list shipped scenarios")
+    s.add_argument("--show", default=None, help="print one scenario's full YAML")
+    s.set_defaults(func=_cmd_scenarios)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .config import ConfigError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, ValueError, KeyError, RuntimeError, FileNotFoundError) as err:
+        print(f"heightnav {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,461 @@
+"""Typed configuration of a heightnav scenario.
+
+Every setting of the simulator is a documented dataclass field. A scenario is
+loaded from YAML (``scenarios/*.yaml`` or any path), optionally overridden with
+``section.field=value`` strings, and validated at load time: a bad value fails
+with a :class:`ConfigError` that names the field and the value.
+
+Defaults are the HEIGHT paper's training distribution (Sec. III, V-A) with the
+numbers the reference implementation fixes (``shared/reference/NOTES.md``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+SCENARIO_DIR = Path(__file__).parent / "scenarios"
+
+
+class ConfigError(ValueError):
+    """A configuration value is invalid; the message names the field and value."""
+
+
+@dataclass
+class WorldConfig:
+    arena_size: float = 12.0
+    """Side of the square arena in metres; walls at +-arena_size/2."""
+    time_step: float = 0.1
+    """Simulation and control period in seconds."""
+    max_steps: int = 491
+    """Episode limit in steps (491 = 49.1 s in the paper); then the episode times out."""
+
+
+@dataclass
+class HumanConfig:
+    count_min: int = 5
+    """Minimum number of humans (dynamic + static) in an episode."""
+    count_max: int = 9
+    """Maximum number of humans in an episode."""
+    static_min: int = 0
+    """Minimum number of static humans among them."""
+    static_max: int = 2
+    """Maximum number of static humans among them."""
+    radius: float = 0.3
+    """The one body radius of a human: used by ORCA, collisions, sensing and rendering."""
+    pref_speed_min: float = 0.4
+    """Lower bound of a dynamic human's preferred speed (m/s)."""
+    pref_speed_max: float = 0.6
+    """Upper bound of a dynamic human's preferred speed (m/s)."""
+    reactive_fraction: float = 0.2
+    """Probability that a dynamic human sees the robot as an ORCA agent."""
+    circle_radius: float = 4.0
+    """Radius of the circle-crossing circle on which dynamic humans start (m)."""
+    circle_noise: float = 0.5
+    """Uniform noise (+-m) added to start and goal positions on the circle."""
+    goal_tolerance: float = 0.3
+    """A dynamic human closer than this to its goal gets a new random goal."""
+    stuck_window: int = 20
+    """Number of recent steps over which a human's mean speed is measured."""
+    stuck_check_interval: int = 10
+    """Every this many steps, humans slower than stuck_speed get a new goal."""
+    stuck_speed: float = 0.1
+    """Mean speed (m/s) below which a human counts as stuck."""
+    safety_margin: float = 0.1
+    """Extra radius ORCA plans with (m); collisions use ``radius`` alone."""
+    neighbor_dist: float = 10.0
+    """ORCA neighbour distance (m)."""
+    max_neighbors: int = 10
+    """ORCA maximum number of agent neighbours."""
+    time_horizon: float = 5.0
+    """ORCA time horizon for other agents (s)."""
+    time_horizon_obst: float = 5.0
+    """ORCA time horizon for obstacles (s)."""
+    max_placement_tries: int = 100
+    """Tries to place one human without overlap before the fallback is used and counted."""
+
+
+@dataclass
+class ObstacleConfig:
+    count_min: int = 8
+    """Minimum number of rectangular obstacles."""
+    count_max: int = 12
+    """Maximum number of rectangular obstacles."""
+    size_mean: float = 1.0
+    """Mean of the normal distribution of rectangle width and length (m)."""
+    size_std: float = 0.6
+    """Standard deviation of rectangle width and length (m)."""
+    size_min: float = 0.1
+    """Width and length are clipped to at least this (m)."""
+    size_max: float = 5.0
+    """Width and length are clipped to at most this (m)."""
+    min_gap: float = 1.0
+    """Wanted free gap between obstacles (m); halved after failed tries (counted)."""
+    rotate: bool = False
+    """Rotate rectangles uniformly; the reference keeps them axis-aligned."""
+    max_placement_tries: int = 50
+    """Tries per obstacle at one gap before the gap is relaxed."""
+
+
+@dataclass
+class RobotConfig:
+    radius: float = 0.2
+    """Robot body radius (m)."""
+    max_speed: float = 0.5
+    """Translational speed limit |v| (m/s)."""
+    max_rotation: float = 1.0
+    """Rotational speed limit |w| (rad/s)."""
+    delta_speed: float = 0.05
+    """Change of v per step of one action (m/s); actions give -d, 0, +d."""
+    delta_rotation: float = 0.1
+    """Change of w per step of one action (rad/s); actions give -d, 0, +d."""
+    goal_dist_min: float = 5.0
+    """Minimum start-goal distance (m)."""
+    goal_dist_max: float = 6.0
+    """Maximum start-goal distance (m)."""
+    min_crossed_obstacles: int = 0
+    """Wanted number of obstacles the start-goal segment crosses (reference: 4);
+    when it cannot be met the rule is dropped and the fallback is counted."""
+    max_placement_tries: int = 200
+    """Tries to place start and goal before falling back (counted)."""
+    kinematics: str = "unicycle"
+    """'unicycle' (differential drive, paper) or 'bicycle' (sim2real variant)."""
+    wheel_noise_std: float = 0.0
+    """Std of per-wheel speed noise (m/s); the reference uses 0.15."""
+    start_delay_steps: int = 0
+    """Steps at the episode start during which the robot outputs zero velocity (reference 2)."""
+    track_width: float = 0.23
+    """Distance between the wheels for the wheel-noise model (m)."""
+    wheelbase: float = 0.42
+    """Bicycle model: wheelbase (m)."""
+    max_steering: float = 0.6
+    """Bicycle model: steering angle limit (rad)."""
+    command_delay_steps: int = 0
+    """Bicycle model: steps between a command and its effect."""
+
+
+@dataclass
+class SensorConfig:
+    num_rays: int = 180
+    """Rays of the obstacle point cloud (360 deg / 180 = 2 deg)."""
+    ray_range: float = 25.0
+    """Maximum ray length (m); a ray that hits nothing reports this range."""
+    detection_fov: float = 360.0
+    """Human detection field of view (deg), centred on the robot heading."""
+    detection_range_min: float = 0.0
+    """Humans closer than this are not detected (m)."""
+    detection_range_max: float = 25.0
+    """Humans farther than this are not detected (m)."""
+    occlusion: bool = True
+    """A human is detected only if some ray from the robot hits it first."""
+    max_humans: int = 0
+    """Padded size of the human set; 0 means humans.count_max."""
+    position_noise_std: float = 0.0
+    """Gaussian noise on observed human positions (m)."""
+    velocity_noise_std: float = 0.0
+    """Gaussian noise on observed human velocities (m/s)."""
+    lidar_with_humans: bool = False
+    """Also compute a lidar scan that includes humans (A*+CNN, DRL-VO)."""
+    obstacle_circles: bool = False
+    """Also compute obstacles as small circles (DS-RNN)."""
+    obstacle_circle_spacing: float = 0.4
+    """Spacing of those circles along rectangle edges (m)."""
+    max_obstacle_circles: int = 0
+    """Padded number of obstacle circles; 0 derives it from obstacle size bounds."""
+    obstacle_edges: bool = False
+    """Also return obstacle edges as segments relative to the robot (ORCA planner)."""
+    occupancy_grid: bool = False
+    """Also compute a robot-centred human occupancy grid (DRL-VO)."""
+    grid_size: int = 32
+    """Cells per side of the occupancy grid."""
+    grid_resolution: float = 0.25
+    """Cell side of the occupancy grid (m)."""
+
+
+@dataclass
+class RewardConfig:
+    variant: str = "paper"
+    """'paper' (eq. 1-3) or 'reference' (the authors' code)."""
+    goal_reward: float = 20.0
+    """Reward on reaching the goal."""
+    collision_penalty: float = -20.0
+    """Reward on a collision."""
+    goal_radius: float = 0.0
+    """Success when the goal is closer than this (m); 0 means the robot radius (paper)."""
+    discomfort_dist: float = 0.25
+    """Distance under which closeness to humans/obstacles is penalized (m)."""
+    potential_scale: float = 4.0
+    """Factor on the progress term d_goal(t-1) - d_goal(t)."""
+    spin_scale: float = 0.05
+    """Factor on the spinning penalty -w^2."""
+    time_penalty: float = 0.025
+    """Constant penalty per step."""
+
+
+@dataclass
+class ScenarioConfig:
+    name: str = "train"
+    """Name of the scenario."""
+    world: WorldConfig = field(default_factory=WorldConfig)
+    humans: HumanConfig = field(default_factory=HumanConfig)
+    obstacles: ObstacleConfig = field(default_factory=ObstacleConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    # ---- derived sizes (not settings) -------------------------------------------------
+    @property
+    def max_humans(self) -> int:
+        """Padded size of the observed human set."""
+        return self.sensors.max_humans or self.humans.count_max
+
+    @property
+    def goal_radius(self) -> float:
+        return self.reward.goal_radius or self.robot.radius
+
+    @property
+    def max_obstacle_circles(self) -> int:
+        if self.sensors.max_obstacle_circles:
+            return self.sensors.max_obstacle_circles
+        per_side = math.ceil(self.obstacles.size_max / self.sensors.obstacle_circle_spacing) + 1
+        return self.obstacles.count_max * 4 * per_side
+
+    def validate(self) -> ScenarioConfig:
+        _validate(self)
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+
+def default_config() -> ScenarioConfig:
+    """The training distribution with the paper's settings."""
+    return ScenarioConfig()
+
+
+# ---------------------------------------------------------------------------------------
+# loading
+
+
+def _from_dict(cls: type, data: dict[str, Any], prefix: str) -> Any:
+    if not isinstance(data, dict):
+        raise ConfigError(f"{prefix or 'scenario'}: expected a mapping, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if key not in fields:
+            raise ConfigError(f"{name}: unknown key (known: {', '.join(fields)})")
+        hint = hints[key]
+        if dataclasses.is_dataclass(hint):
+            kwargs[key] = _from_dict(hint, value, f"{name}.")
+        else:
+            kwargs[key] = _coerce(hint, value, name)
+    return cls(**kwargs)
+
+
+def _coerce(hint: Any, value: Any, name: str) -> Any:
+    if hint is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(f"{name}: expected true/false, got {value!r}")
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ConfigError(f"{name}: expected an integer, got {value!r}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{name}: expected a number, got {value!r}")
+        value = float(value)
+        if math.isnan(value):
+            raise ConfigError(f"{name}: NaN is not allowed")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{name}: expected a string, got {value!r}")
+        return value
+    raise ConfigError(f"{name}: unsupported type {hint}")
+
+
+def _parse_override(text: str) -> tuple[list[str], Any]:
+    if "=" not in text:
+        raise ConfigError(f"override {text!r}: expected section.field=value")
+    key, raw = text.split("=", 1)
+    return key.strip().split("."), yaml.safe_load(raw)
+
+
+def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | list[str] | None) -> None:
+    if not overrides:
+        return
+    items = (
+        [_parse_override(o) for o in overrides]
+        if isinstance(overrides, (list, tuple))
+        else [(k.split("."), v) for k, v in overrides.items()]
+    )
+    for path, value in items:
+        node = data
+        for part in path[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"override {'.'.join(path)}: {part} is not a section")
+        node[path[-1]] = value
+
+
+def scenario_names() -> list[str]:
+    """Names of the scenarios shipped with heightnav."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def load_scenario(
+    name_or_path: str | Path | ScenarioConfig = "train",
+    overrides: dict[str, Any] | list[str] | None = None,
+) -> ScenarioConfig:
+    """Load a shipped scenario by name or a YAML file by path, apply overrides, validate.
+
+    ``overrides`` is a mapping ``{"humans.count_max": 12}`` or a list of
+    ``"humans.count_max=12"`` strings.
+    """
+    if isinstance(name_or_path, ScenarioConfig):
+        data = name_or_path.to_dict()
+    else:
+        path = Path(name_or_path)
+        if not path.suffix:
+            path = SCENARIO_DIR / f"{name_or_path}.yaml"
+            if not path.exists():
+                raise ConfigError(
+                    f"scenario {name_or_path!r}: not found (shipped: {', '.join(scenario_names())})"
+                )
+        elif not path.exists():
+            raise ConfigError(f"scenario file {str(path)!r}: does not exist")
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except yaml.YAMLError as err:
+            raise ConfigError(f"scenario file {str(path)!r}: invalid YAML: {err}") from None
+        data.setdefault("name", path.stem)
+    _apply_overrides(data, overrides)
+    return _from_dict(ScenarioConfig, data, "").validate()
+
+
+# ---------------------------------------------------------------------------------------
+# validation
+
+
+def _check(cond: bool, name: str, value: Any, why: str) -> None:
+    if not cond:
+        raise ConfigError(f"{name}={value!r}: {why}")
+
+
+def _validate(cfg: ScenarioConfig) -> None:
+    w, h, o, r, s, rw = cfg.world, cfg.humans, cfg.obstacles, cfg.robot, cfg.sensors, cfg.reward
+    _check(w.arena_size > 0, "world.arena_size", w.arena_size, "must be > 0")
+    _check(w.time_step > 0, "world.time_step", w.time_step, "must be > 0")
+    _check(w.max_steps >= 1, "world.max_steps", w.max_steps, "must be >= 1")
+
+    for name, value in [
+        ("humans.radius", h.radius),
+        ("robot.radius", r.radius),
+        ("humans.pref_speed_min", h.pref_speed_min),
+        ("humans.neighbor_dist", h.neighbor_dist),
+        ("humans.time_horizon", h.time_horizon),
+        ("humans.time_horizon_obst", h.time_horizon_obst),
+        ("obstacles.size_min", o.size_min),
+        ("robot.max_speed", r.max_speed),
+        ("robot.max_rotation", r.max_rotation),
+        ("sensors.ray_range", s.ray_range),
+        ("sensors.grid_resolution", s.grid_resolution),
+        ("sensors.obstacle_circle_spacing", s.obstacle_circle_spacing),
+    ]:
+        _check(value > 0, name, value, "must be > 0")
+    for name, value in [
+        ("humans.count_min", h.count_min),
+        ("humans.static_min", h.static_min),
+        ("humans.safety_margin", h.safety_margin),
+        ("humans.circle_noise", h.circle_noise),
+        ("humans.max_neighbors", h.max_neighbors),
+        ("obstacles.count_min", o.count_min),
+        ("obstacles.size_std", o.size_std),
+        ("obstacles.min_gap", o.min_gap),
+        ("robot.min_crossed_obstacles", r.min_crossed_obstacles),
+        ("robot.wheel_noise_std", r.wheel_noise_std),
+        ("robot.start_delay_steps", r.start_delay_steps),
+        ("robot.command_delay_steps", r.command_delay_steps),
+        ("robot.delta_speed", r.delta_speed),
+        ("robot.delta_rotation", r.delta_rotation),
+        ("sensors.detection_range_min", s.detection_range_min),
+        ("sensors.position_noise_std", s.position_noise_std),
+        ("sensors.velocity_noise_std", s.velocity_noise_std),
+        ("sensors.max_humans", s.max_humans),
+        ("reward.goal_radius", rw.goal_radius),
+        ("reward.discomfort_dist", rw.discomfort_dist),
+    ]:
+        _check(value >= 0, name, value, "must be >= 0")
+    for lo_name, lo, hi_name, hi in [
+        ("humans.count_min", h.count_min, "humans.count_max", h.count_max),
+        ("humans.static_min", h.static_min, "humans.static_max", h.static_max),
+        ("humans.pref_speed_min", h.pref_speed_min, "humans.pref_speed_max", h.pref_speed_max),
+        ("obstacles.count_min", o.count_min, "obstacles.count_max", o.count_max),
+        ("obstacles.size_min", o.size_min, "obstacles.size_max", o.size_max),
+        ("robot.goal_dist_min", r.goal_dist_min, "robot.goal_dist_max", r.goal_dist_max),
+        (
+            "sensors.detection_range_min",
+            s.detection_range_min,
+            "sensors.detection_range_max",
+            s.detection_range_max,
+        ),
+    ]:
+        _check(lo <= hi, lo_name, lo, f"min > max ({hi_name}={hi!r})")
+    _check(h.static_min <= h.count_min, "humans.static_min", h.static_min,
+           f"more static humans than humans (humans.count_min={h.count_min})")
+    _check(0.0 <= h.reactive_fraction <= 1.0, "humans.reactive_fraction", h.reactive_fraction,
+           "must be in [0, 1]")
+    _check(h.stuck_window >= 1, "humans.stuck_window", h.stuck_window, "must be >= 1")
+    _check(h.stuck_check_interval >= 1, "humans.stuck_check_interval", h.stuck_check_interval,
+           "must be >= 1")
+    _check(h.max_placement_tries >= 1, "humans.max_placement_tries", h.max_placement_tries,
+           "must be >= 1")
+    _check(o.max_placement_tries >= 1, "obstacles.max_placement_tries", o.max_placement_tries,
+           "must be >= 1")
+    _check(r.max_placement_tries >= 1, "robot.max_placement_tries", r.max_placement_tries,
+           "must be >= 1")
+    _check(r.kinematics in ("unicycle", "bicycle"), "robot.kinematics", r.kinematics,
+           "must be 'unicycle' or 'bicycle'")
+    _check(rw.variant in ("paper", "reference"), "reward.variant", rw.variant,
+           "must be 'paper' or 'reference'")
+    _check(r.wheelbase > 0, "robot.wheelbase", r.wheelbase, "must be > 0")
+    _check(r.track_width > 0, "robot.track_width", r.track_width, "must be > 0")
+    _check(0 < s.detection_fov <= 360, "sensors.detection_fov", s.detection_fov,
+           "must be in (0, 360]")
+    _check(s.num_rays >= 1, "sensors.num_rays", s.num_rays, "must be >= 1")
+    _check(s.grid_size >= 1, "sensors.grid_size", s.grid_size, "must be >= 1")
+    if s.max_humans:
+        _check(s.max_humans >= h.count_max, "sensors.max_humans", s.max_humans,
+               f"smaller than humans.count_max={h.count_max}: humans would be dropped")
+
+    # geometry: does everything fit?
+    half = w.arena_size / 2
+    _check(h.circle_radius + h.circle_noise + h.radius < half, "humans.circle_radius",
+           h.circle_radius, f"circle (plus noise and radius) does not fit in the arena "
+           f"(world.arena_size={w.arena_size})")
+    inner = w.arena_size - 2 * r.radius
+    _check(r.goal_dist_min < inner * math.sqrt(2), "world.arena_size", w.arena_size,
+           f"arena too small for robot.goal_dist_min={r.goal_dist_min}")
+    # Each obstacle needs at least a (size_min + min_gap)-sided square of its own; the
+    # minimum gap is relaxed by generation, so we check with the smallest gap we use.
+    footprint = (o.size_min + o.min_gap / 8) ** 2
+    _check(o.count_max * footprint < 0.5 * w.arena_size**2, "obstacles.count_max", o.count_max,
+           f"more obstacles than can be placed in a {w.arena_size} m arena")
+    body = (2 * h.radius) ** 2
+    _check(h.count_max * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,
+           f"more humans than can be placed in a {w.arena_size} m arena")

@@ -1,0 +1,63 @@
+"""A simple model-based controller: steer to the goal, slow down and turn away from
+whatever the rays (static point cloud) and detected humans put in front of the robot.
+
+It is the demo's stand-in until a trained HEIGHT checkpoint ships; it is not a
+baseline of the paper (DWA, ORCA, social force come with the planner issue).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..sim.dynamics import N_ACTIONS
+
+
+class GoalSeeker:
+    """Chooses, per env, the action whose next (v, w) is closest to a desired (v, w)."""
+
+    def __init__(self, env, lookahead: float = 1.0, gain: float = 1.5) -> None:
+        cfg = env.cfg
+        self.radius = cfg.robot.radius
+        self.human_radius = cfg.humans.radius
+        self.v_max = cfg.robot.max_speed
+        self.w_max = cfg.robot.max_rotation
+        self.dv = cfg.robot.delta_speed
+        self.dw = cfg.robot.delta_rotation
+        self.lookahead = lookahead
+        self.gain = gain
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        robot = obs["robot"].astype(np.float64)
+        px, py, gx, gy, theta, v, w = robot.T
+        pc = obs["point_cloud"].astype(np.float64)
+        n = pc.shape[1]
+        rel_goal = np.arctan2(gy - py, gx - px) - theta
+        rel_goal = np.arctan2(np.sin(rel_goal), np.cos(rel_goal))
+        # free distance in the forward cone (+-30 deg), obstacles and humans
+        ang = np.arange(n) * (2 * np.pi / n)
+        ang = np.where(ang > np.pi, ang - 2 * np.pi, ang)
+        cone = np.abs(ang) < np.radians(30)
+        front = pc[:, cone].min(axis=1) - self.radius
+        hum = obs["humans"].astype(np.float64)
+        mask = obs["human_mask"]
+        h_ang = np.arctan2(hum[..., 1], hum[..., 0]) - theta[:, None]
+        h_ang = np.arctan2(np.sin(h_ang), np.cos(h_ang))
+        h_dist = np.hypot(hum[..., 0], hum[..., 1]) - self.radius - self.human_radius
+        blocking = mask & (np.abs(h_ang) < np.radians(40))
+        front = np.minimum(front, np.where(blocking, h_dist, np.inf).min(axis=1))
+        # left/right free space decides which way to dodge
+        left = pc[:, (ang > 0.2) & (ang < 1.4)].mean(axis=1)
+        right = pc[:, (ang < -0.2) & (ang > -1.4)].mean(axis=1)
+        dodge = np.where(left >= right, 1.0, -1.0)
+        w_des = np.clip(self.gain * rel_goal, -self.w_max, self.w_max)
+        close = front < self.lookahead
+        w_des = np.where(close, dodge * self.w_max, w_des)
+        v_des = self.v_max * np.clip(front / self.lookahead, 0.0, 1.0) * np.cos(rel_goal).clip(0.2)
+        v_des = np.where(front < 0.15, 0.0, v_des)
+        # best of the 9 actions
+        acts = np.arange(N_ACTIONS)
+        cand_v = np.clip(v[:, None] + (acts // 3 - 1) * self.dv, -self.v_max, self.v_max)
+        cand_w = np.clip(w[:, None] + (acts % 3 - 1) * self.dw, -self.w_max, self.w_max)
+        cost = (cand_v - v_des[:, None]) ** 2 / self.dv**2 + (cand_w - w_des[:, None]) ** 2 / \
+            self.dw**2
+        return cost.argmin(axis=1)

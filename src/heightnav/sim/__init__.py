@@ -1,0 +1,1 @@
+"""The batched simulator. ``BatchedNavEnv`` is the engine; ``gym`` holds the adapters."""

@@ -1,0 +1,221 @@
+"""One simulation step for B environments: robot kinematics, ORCA crowd, collisions,
+reward and termination - all on the state *after* the action (no one-step lag).
+
+Order within a step (every env independently):
+
+1. the action changes the commanded (v, w); the kinematic model gives the robot's
+   effective motion over the step (start delay, wheel noise or bicycle delay);
+2. dynamic humans get preferred velocities towards their goals and ORCA computes
+   their new velocities against the state at time t (the robot is an agent moving
+   with its new velocity, visible to reactive humans only);
+3. robot and humans move together by one time step;
+4. collisions, d_min, the reward terms and the outcome are computed on this new
+   state; episode statistics are accumulated;
+5. humans at their goal or stuck get new goals.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .geometry import obstacle_distance, wall_distance
+from .orca import orca_batch
+from .rng import normal
+from .state import (
+    COLLISION_HUMAN,
+    COLLISION_OBSTACLE,
+    COLLISION_WALL,
+    RUNNING,
+    SUCCESS,
+    TIMEOUT,
+)
+from .world import random_human_goal
+
+N_ACTIONS = 9
+# reward_terms columns (state.REWARD_TERMS)
+R_GOAL, R_COLLISION, R_DISCOMFORT, R_PROGRESS, R_SPIN, R_TIME, R_REVERSE = range(7)
+
+
+@njit(cache=True, inline="always")
+def action_deltas(action):
+    """Action index 0..8 -> (dv sign, dw sign): dv = action // 3 - 1, dw = action % 3 - 1."""
+    return action // 3 - 1, action % 3 - 1
+
+
+@njit(cache=True)
+def _robot_motion(S, P, b, action):
+    """Update the commanded (v, w) and return the effective (v, w) over this step."""
+    dv, dw = action_deltas(action)
+    S.v[b] = min(P.max_speed, max(-P.max_speed, S.v[b] + dv * P.delta_speed))
+    S.w[b] = min(P.max_rotation, max(-P.max_rotation, S.w[b] + dw * P.delta_rotation))
+    v = S.v[b]
+    w = S.w[b]
+    if S.step[b] < P.start_delay:
+        return 0.0, 0.0
+    if P.bicycle:
+        # commands take effect command_delay steps later (ring of the last D+1)
+        hist = S.cmd_hist[b]
+        d = hist.shape[0]
+        slot = S.step[b] % d
+        hist[slot, 0] = v
+        hist[slot, 1] = w
+        old = (S.step[b] + 1) % d  # written d-1 steps ago (0 before the first writes)
+        v_eff = hist[old, 0] if d > 1 else v
+        w_cmd = hist[old, 1] if d > 1 else w
+        # a car-like robot realises w through a steering angle
+        if abs(v_eff) < 1e-6:
+            return v_eff, 0.0
+        steer = math.atan(w_cmd * P.wheelbase / v_eff)
+        steer = min(P.max_steering, max(-P.max_steering, steer))
+        return v_eff, v_eff * math.tan(steer) / P.wheelbase
+    if P.wheel_noise > 0.0:
+        half = 0.5 * P.track_width
+        left = v - w * half + P.wheel_noise * normal(S.rng, b)
+        right = v + w * half + P.wheel_noise * normal(S.rng, b)
+        return 0.5 * (left + right), (right - left) / P.track_width
+    return v, w
+
+
+@njit(cache=True)
+def step_dynamics(S, P, actions, new_vel, rewards, terminated, truncated):
+    """Advance every env by one step; ``actions`` (B,) int in [0, 9)."""
+    n_env = S.pos.shape[0]
+    H = S.pos.shape[1] - 1
+    dt = P.time_step
+    robot_move = np.zeros((n_env, 2))
+
+    # 1. robot commands and its velocity as an agent
+    for b in range(n_env):
+        v_eff, w_eff = _robot_motion(S, P, b, actions[b])
+        th = S.theta[b]
+        if abs(w_eff) > 1e-9:  # exact arc of a unicycle
+            th1 = th + w_eff * dt
+            dx = v_eff / w_eff * (math.sin(th1) - math.sin(th))
+            dy = -v_eff / w_eff * (math.cos(th1) - math.cos(th))
+        else:
+            th1 = th
+            dx = v_eff * dt * math.cos(th)
+            dy = v_eff * dt * math.sin(th)
+        S.theta[b] = math.atan2(math.sin(th1), math.cos(th1))
+        robot_move[b, 0] = dx
+        robot_move[b, 1] = dy
+        S.vel[b, H, 0] = dx / dt
+        S.vel[b, H, 1] = dy / dt
+
+        # 2. preferred velocities of dynamic humans
+        for i in range(H):
+            if not S.compute[b, i]:
+                continue
+            gx = S.goal[b, i, 0] - S.pos[b, i, 0]
+            gy = S.goal[b, i, 1] - S.pos[b, i, 1]
+            dist = math.sqrt(gx * gx + gy * gy)
+            speed = min(S.max_speed[b, i], dist / dt)
+            if dist > 1e-9:
+                S.pref[b, i, 0] = gx / dist * speed
+                S.pref[b, i, 1] = gy / dist * speed
+            else:
+                S.pref[b, i, 0] = 0.0
+                S.pref[b, i, 1] = 0.0
+
+    orca_batch(S.pos, S.vel, S.pref, S.radius, S.max_speed, S.active, S.compute, S.ignore,
+               S.verts, S.nxt, S.prv, S.vdir, S.convex, S.n_verts, dt, P.neighbor_dist,
+               P.max_neighbors, P.time_horizon, P.time_horizon_obst, new_vel)
+
+    hr = P.human_radius
+    rr = P.robot_radius
+    for b in range(n_env):
+        # 3. move everybody
+        for i in range(H):
+            if S.compute[b, i]:
+                S.vel[b, i, 0] = new_vel[b, i, 0]
+                S.vel[b, i, 1] = new_vel[b, i, 1]
+                S.pos[b, i, 0] += new_vel[b, i, 0] * dt
+                S.pos[b, i, 1] += new_vel[b, i, 1] * dt
+        S.pos[b, H, 0] += robot_move[b, 0]
+        S.pos[b, H, 1] += robot_move[b, 1]
+        S.step[b] += 1
+        S.path_length[b] += math.sqrt(robot_move[b, 0] ** 2 + robot_move[b, 1] ** 2)
+
+        # 4. collisions and reward on the new state
+        rx = S.pos[b, H, 0]
+        ry = S.pos[b, H, 1]
+        d_human = np.inf
+        for i in range(H):
+            if S.active[b, i]:
+                d = math.sqrt((S.pos[b, i, 0] - rx) ** 2 + (S.pos[b, i, 1] - ry) ** 2) - hr - rr
+                d_human = min(d_human, d)
+        d_obst = obstacle_distance(rx, ry, S.rects[b], S.n_rects[b]) - rr
+        d_wall = wall_distance(rx, ry, P.half) - rr
+        gx = S.goal[b, H, 0] - rx
+        gy = S.goal[b, H, 1] - ry
+        d_goal = math.sqrt(gx * gx + gy * gy)
+
+        S.min_human_dist[b] = min(S.min_human_dist[b], d_human)
+        if d_human < P.discomfort_dist:
+            S.near_human_steps[b] += 1
+
+        terms = S.reward_terms[b]
+        terms[:] = 0.0
+        if P.reference_reward:
+            d_min = d_human  # the reference penalizes closeness to humans only
+        else:
+            d_min = min(d_human, d_obst, d_wall)
+        outcome = RUNNING
+        if d_goal <= P.goal_radius:
+            outcome = SUCCESS
+            terms[R_GOAL] = P.goal_reward
+        elif d_human <= 0.0 or d_obst <= 0.0 or d_wall <= 0.0:
+            if d_human <= 0.0:
+                outcome = COLLISION_HUMAN
+            elif d_obst <= 0.0:
+                outcome = COLLISION_OBSTACLE
+            else:
+                outcome = COLLISION_WALL
+            terms[R_COLLISION] = P.collision_penalty
+        elif d_min < P.discomfort_dist:
+            terms[R_DISCOMFORT] = d_min - P.discomfort_dist
+        else:
+            progress = S.prev_goal_dist[b] - d_goal
+            if P.reference_reward:
+                terms[R_PROGRESS] = min(0.1, max(-0.1, 2.0 * progress))
+            else:
+                terms[R_PROGRESS] = P.potential_scale * progress
+        terms[R_SPIN] = -P.spin_scale * S.w[b] * S.w[b]
+        terms[R_TIME] = -P.time_penalty
+        if P.reference_reward and S.v[b] < 0.0:
+            terms[R_REVERSE] = -P.time_penalty * 2.0 * (-S.v[b] / P.max_speed)
+        S.prev_goal_dist[b] = d_goal
+        if outcome == RUNNING and S.step[b] >= P.max_steps:
+            outcome = TIMEOUT
+        S.outcome[b] = outcome
+        total = 0.0
+        for k in range(terms.shape[0]):
+            total += terms[k]
+        rewards[b] = total
+        S.episode_return[b] += total
+        terminated[b] = outcome != RUNNING and outcome != TIMEOUT
+        truncated[b] = outcome == TIMEOUT
+
+        # 5. humans: new goal on arrival or when stuck
+        window = S.speed_hist.shape[2]
+        slot = (S.step[b] - 1) % window
+        check = S.step[b] >= window and S.step[b] % P.stuck_interval == 0
+        for i in range(H):
+            if not S.compute[b, i]:
+                continue
+            speed = math.sqrt(S.vel[b, i, 0] ** 2 + S.vel[b, i, 1] ** 2)
+            S.speed_hist[b, i, slot] = speed
+            gx = S.goal[b, i, 0] - S.pos[b, i, 0]
+            gy = S.goal[b, i, 1] - S.pos[b, i, 1]
+            if gx * gx + gy * gy < P.goal_tolerance * P.goal_tolerance:
+                random_human_goal(S, P, b, i)
+            elif check:
+                mean = 0.0
+                for k in range(window):
+                    mean += S.speed_hist[b, i, k]
+                if mean / window < P.stuck_speed:
+                    random_human_goal(S, P, b, i)
+                    S.speed_hist[b, i, :] = P.stuck_speed  # give the new goal a window

@@ -1,0 +1,236 @@
+"""BatchedNavEnv: B crowded-and-constrained navigation environments stepped together.
+
+Autoreset is explicit and happens in the same step ("same-step" semantics): when
+env b ends at a step, that step returns ``terminated[b]`` or ``truncated[b]``, its
+reward, the *first* observation of env b's next episode, and in ``info`` the
+terminal observation (``info["final_obs"]``, rows where ``info["done"]``) and the
+episode record (``info["episodes"]``). With ``autoreset=False`` a finished env is
+left as it is (its rows keep the terminal observation) until :meth:`reset`.
+
+Seeds: ``reset(seed=s)`` starts env b with episode seed ``s + b``; each later episode
+(autoreset) takes the next unused seed ``s + B, s + B + 1, ...`` in env order.
+``reset(seeds=[...])`` sets the B seeds explicitly. An episode is a pure function of
+(scenario, episode seed, actions): it does not depend on B or on the other envs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..config import ScenarioConfig, load_scenario
+from .dynamics import N_ACTIONS, step_dynamics
+from .geometry import ray_table
+from .rng import seed_state
+from .sensors import observe
+from .state import (
+    FALLBACK_NAMES,
+    OUTCOME_NAMES,
+    REWARD_TERMS,
+    SUCCESS,
+    State,
+    allocate_state,
+    make_params,
+)
+from .world import reset_envs
+
+
+def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], Any]]:
+    """Observation key -> (per-env shape, dtype) for a scenario."""
+    s = cfg.sensors
+    m = cfg.max_humans
+    shapes: dict[str, tuple[tuple[int, ...], Any]] = {
+        "robot": ((7,), np.float32),
+        "point_cloud": ((s.num_rays,), np.float32),
+        "humans": ((m, 4), np.float32),
+        "human_mask": ((m,), np.bool_),
+    }
+    if s.lidar_with_humans:
+        shapes["lidar"] = ((s.num_rays,), np.float32)
+    if s.obstacle_circles:
+        c = cfg.max_obstacle_circles
+        shapes["obstacle_circles"] = ((c, 2), np.float32)
+        shapes["obstacle_circle_mask"] = ((c,), np.bool_)
+    if s.obstacle_edges:
+        v = 4 * cfg.obstacles.count_max + 4
+        shapes["obstacle_edges"] = ((v, 4), np.float32)
+        shapes["obstacle_edge_mask"] = ((v,), np.bool_)
+    if s.occupancy_grid:
+        shapes["human_grid"] = ((s.grid_size, s.grid_size), np.float32)
+    return shapes
+
+
+class BatchedNavEnv:
+    """``num_envs`` environments of one scenario in structure-of-arrays form."""
+
+    def __init__(
+        self,
+        scenario: str | ScenarioConfig = "train",
+        num_envs: int = 1,
+        overrides: dict[str, Any] | list[str] | None = None,
+        autoreset: bool = True,
+    ) -> None:
+        if int(num_envs) < 1:
+            raise ValueError(f"num_envs={num_envs!r}: must be >= 1")
+        self.cfg = load_scenario(scenario, overrides)
+        self.num_envs = int(num_envs)
+        self.autoreset = autoreset
+        self.params = make_params(self.cfg)
+        self.state: State = allocate_state(self.cfg, self.num_envs)
+        self.num_actions = N_ACTIONS
+        self.max_humans = self.cfg.humans.count_max
+        self.obs_shapes = observation_shapes(self.cfg)
+        b = self.num_envs
+        self._obs = {k: np.zeros((b, *shape), dtype) for k, (shape, dtype) in
+                     self.obs_shapes.items()}
+        # kernels write float64 scratch that is cast once into the float32 outputs
+        self._buf = {k: np.zeros((b, *shape), np.float64 if dtype == np.float32 else dtype)
+                     for k, (shape, dtype) in self.obs_shapes.items()}
+        self._empty2 = np.zeros((b, 0, 2))
+        self._empty4 = np.zeros((b, 0, 4))
+        self._emptyg = np.zeros((b, 0, 0))
+        self._emptym = np.zeros((b, 0), np.bool_)
+        self._ray_table = ray_table(self.cfg.sensors.num_rays)
+        self._new_vel = np.zeros_like(self.state.vel)
+        self.detected = np.zeros((b, self.max_humans), np.bool_)
+        """Which humans (simulator index) the current observation contains."""
+        self._rewards = np.zeros(b)
+        self._terminated = np.zeros(b, np.bool_)
+        self._truncated = np.zeros(b, np.bool_)
+        self._next_seed: int | None = None
+        self._needs_reset = True
+
+    # ------------------------------------------------------------------ api
+
+    def reset(self, seed: int | None = None, seeds: np.ndarray | list[int] | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Start a new episode in every env; returns (obs, info)."""
+        b = self.num_envs
+        if seeds is not None:
+            seeds = np.asarray(seeds, dtype=np.int64)
+            if seeds.shape != (b,):
+                raise ValueError(f"seeds must have shape ({b},), got {seeds.shape}")
+            self._next_seed = int(seeds.max()) + 1
+        else:
+            if seed is None:
+                seed = int(np.random.SeedSequence().generate_state(1, np.uint32)[0])
+            seeds = np.arange(b, dtype=np.int64) + int(seed)
+            self._next_seed = int(seed) + b
+        mask = np.ones(b, np.bool_)
+        reset_envs(self.state, self.params, mask, seeds, seed_state(seeds))
+        self._observe(mask)
+        self._needs_reset = False
+        return self._copy_obs(), {"seeds": seeds.copy(), "fallbacks": self.fallbacks()}
+
+    def reset_envs(self, mask: np.ndarray, seeds: np.ndarray) -> dict[str, np.ndarray]:
+        """Start new episodes only in the envs with ``mask`` (B,) from ``seeds`` (B,)."""
+        mask = np.asarray(mask, np.bool_)
+        seeds = np.asarray(seeds, np.int64)
+        reset_envs(self.state, self.params, mask, seeds, seed_state(seeds))
+        self._observe(mask)
+        self._needs_reset = False
+        return self._copy_obs()
+
+    def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray,
+                                                  np.ndarray, np.ndarray, dict[str, Any]]:
+        """Apply one action per env: (obs, reward, terminated, truncated, info)."""
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step()")
+        actions = np.asarray(actions)
+        if actions.shape != (self.num_envs,):
+            raise ValueError(f"actions must have shape ({self.num_envs},), got {actions.shape}")
+        if not np.issubdtype(actions.dtype, np.integer):
+            if not np.all(np.equal(np.mod(actions, 1), 0)):
+                raise ValueError("actions must be integers in [0, 9)")
+        actions = actions.astype(np.int64)
+        if actions.min() < 0 or actions.max() >= N_ACTIONS:
+            raise ValueError(f"actions must be in [0, {N_ACTIONS}), got {actions}")
+        s = self.state
+        done_before = s.outcome != 0
+        if np.any(done_before):
+            raise RuntimeError(
+                f"envs {np.flatnonzero(done_before).tolist()} ended and autoreset is off: "
+                "call reset()")
+        step_dynamics(s, self.params, actions, self._new_vel, self._rewards, self._terminated,
+                      self._truncated)
+        all_envs = np.ones(self.num_envs, np.bool_)
+        self._observe(all_envs)
+        done = self._terminated | self._truncated
+        info: dict[str, Any] = {
+            "reward_terms": {name: s.reward_terms[:, k].copy()
+                             for k, name in enumerate(REWARD_TERMS)},
+            "done": done.copy(),
+            "episodes": [],
+        }
+        if done.any():
+            info["final_obs"] = self._copy_obs()
+            info["episodes"] = [self.episode_record(int(b)) for b in np.flatnonzero(done)]
+            if self.autoreset:
+                idx = np.flatnonzero(done)
+                seeds = s.seed.copy()
+                seeds[idx] = self._next_seed + np.arange(len(idx))
+                self._next_seed += len(idx)
+                reset_envs(s, self.params, done, seeds, seed_state(seeds))
+                self._observe(done)
+        return (self._copy_obs(), self._rewards.copy(), self._terminated.copy(),
+                self._truncated.copy(), info)
+
+    # ------------------------------------------------------------------ helpers
+
+    def episode_record(self, b: int) -> dict[str, Any]:
+        """Statistics of env b's current (just finished) episode."""
+        s = self.state
+        outcome = int(s.outcome[b])
+        min_d = float(s.min_human_dist[b])
+        return {
+            "env": b,
+            "seed": int(s.seed[b]),
+            "outcome": OUTCOME_NAMES[outcome],
+            "success": outcome == SUCCESS,
+            "steps": int(s.step[b]),
+            "nav_time": float(s.step[b]) * self.cfg.world.time_step,
+            "path_length": float(s.path_length[b]),
+            "return": float(s.episode_return[b]),
+            "min_human_dist": min_d if math.isfinite(min_d) else float("nan"),
+            "near_human_steps": int(s.near_human_steps[b]),
+            "fallbacks": {name: int(s.fallbacks[b, k]) for k, name in
+                          enumerate(FALLBACK_NAMES)},
+        }
+
+    def fallbacks(self) -> dict[str, np.ndarray]:
+        return {name: self.state.fallbacks[:, k].copy() for k, name in
+                enumerate(FALLBACK_NAMES)}
+
+    def _observe(self, mask: np.ndarray) -> None:
+        buf = self._buf
+        sc = self.cfg.sensors
+        observe(
+            self.state, self.params, self._ray_table, mask, buf["robot"], buf["point_cloud"], buf["humans"],
+            buf["human_mask"], self.detected,
+            buf.get("lidar", self._empty2[:, :, 0]), sc.lidar_with_humans,
+            buf.get("obstacle_circles", self._empty2),
+            buf.get("obstacle_circle_mask", self._emptym), sc.obstacle_circle_spacing,
+            buf.get("obstacle_edges", self._empty4),
+            buf.get("obstacle_edge_mask", self._emptym),
+            buf.get("human_grid", self._emptyg), sc.grid_resolution,
+        )
+        for k, out in self._obs.items():
+            if mask.all():
+                out[...] = buf[k]
+            else:
+                out[mask] = buf[k][mask]
+
+    def _copy_obs(self) -> dict[str, np.ndarray]:
+        return {k: v.copy() for k, v in self._obs.items()}
+
+    # ------------------------------------------------------------------ views
+
+    @property
+    def robot_position(self) -> np.ndarray:
+        return self.state.pos[:, -1]
+
+    @property
+    def human_positions(self) -> np.ndarray:
+        return self.state.pos[:, :-1]

@@ -1,0 +1,211 @@
+"""Observations, built with the one raycaster of :mod:`geometry`.
+
+Keys (shapes per env; all float32 except masks, which are bool):
+
+``robot`` (7,)
+    ``[px, py, gx, gy, theta, v, w]``: robot position, goal, heading (world frame,
+    radians in (-pi, pi]) and commanded velocities (m/s, rad/s).
+``point_cloud`` (R,)
+    Ranges of R rays against static obstacles and walls only (the "artificial" point
+    cloud); ray k points at ``theta + k * 2pi/R`` (robot frame, counter-clockwise from
+    the heading). Misses read ``ray_range``.
+``humans`` (M, 4)
+    Detected humans ``[px_i - px, py_i - py, vx_i, vy_i]`` (world frame), nearest first;
+    rows past the detected count are zero and masked out.
+``human_mask`` (M,)
+    True for a detected human. No dummy human, no fill value: use the mask.
+
+Optional keys (computed only when enabled in ``sensors``):
+``lidar`` (R,) the same rays including humans; ``obstacle_circles`` (C, 2) and
+``obstacle_circle_mask`` (C,): small circles of radius spacing/2 along obstacle edges,
+relative to the robot (world frame); ``obstacle_edges`` (V, 4) and
+``obstacle_edge_mask`` (V,): obstacle and wall segments ``[ax, ay, bx, by]`` relative
+to the robot; ``human_grid`` (G, G): detected humans rasterized in the robot frame
+(row = forward, column = left, robot at the centre).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
+from .rng import normal
+
+
+@njit(cache=True)
+def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
+            want_lidar,
+            circles, circle_mask, circle_spacing, edges, edge_mask, grid, grid_res):
+    """Fill the observation arrays of every env with ``mask[b]``; ``detected`` (B, H)
+    marks which humans (by simulator index) are in this observation.
+
+    Optional outputs are skipped when their array has a zero-size last axis.
+    """
+    n_env = S.pos.shape[0]
+    H = S.pos.shape[1] - 1
+    n_rays = point_cloud.shape[1]
+    dist = np.empty(n_rays)
+    full = np.empty(n_rays)
+    hit = np.empty(n_rays, np.int64)
+    seen = np.zeros(H, np.bool_)
+    order_d = np.empty(H)
+    order_i = np.empty(H, np.int64)
+    hr = P.human_radius
+    for b in range(n_env):
+        if not mask[b]:
+            continue
+        rx = S.pos[b, H, 0]
+        ry = S.pos[b, H, 1]
+        th = S.theta[b]
+        robot[b, 0] = rx
+        robot[b, 1] = ry
+        robot[b, 2] = S.goal[b, H, 0]
+        robot[b, 3] = S.goal[b, H, 1]
+        robot[b, 4] = th
+        robot[b, 5] = S.v[b]
+        robot[b, 6] = S.w[b]
+
+        # static scan, then the same rays with humans for occlusion and the full lidar
+        dist[:] = P.ray_range
+        hit[:] = -1
+        free = (wall_distance(rx, ry, P.half) > 0.0
+                and obstacle_distance(rx, ry, S.rects[b], S.n_rects[b]) > 0.0)
+        scan_segments(rx, ry, th, table, S.verts[b], S.nxt[b], S.n_verts[b], free, dist, hit)
+        for k in range(n_rays):
+            point_cloud[b, k] = dist[k]
+            full[k] = dist[k]
+        scan_circles(rx, ry, th, table, S.pos[b], hr, S.active[b], H, full, hit)
+        if want_lidar:
+            for k in range(n_rays):
+                lidar[b, k] = full[k]
+
+        # detection: in field of view and range, and (with occlusion) hit first by a
+        # scan ray or by the ray towards the human's centre
+        seen[:] = False
+        for k in range(n_rays):
+            if hit[k] >= 0:
+                seen[hit[k]] = True
+        n_seen = 0
+        for i in range(H):
+            if not S.active[b, i]:
+                continue
+            dx = S.pos[b, i, 0] - rx
+            dy = S.pos[b, i, 1] - ry
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < P.detect_min or d > P.detect_max:
+                continue
+            rel = math.atan2(dy, dx) - th
+            rel = math.atan2(math.sin(rel), math.cos(rel))
+            if abs(rel) > P.detect_half_fov + 1e-12:
+                continue
+            if P.occlusion and not seen[i] and d > 1e-9:
+                _, first = cast_ray(rx, ry, dx / d, dy / d, S.verts[b], S.nxt[b],
+                                    S.n_verts[b], S.pos[b], hr, S.active[b], H, P.ray_range)
+                if first != i:
+                    continue
+            k = n_seen
+            while k > 0 and d < order_d[k - 1]:
+                order_d[k] = order_d[k - 1]
+                order_i[k] = order_i[k - 1]
+                k -= 1
+            order_d[k] = d
+            order_i[k] = i
+            n_seen += 1
+        for i in range(H):
+            detected[b, i] = False
+        for k in range(n_seen):
+            detected[b, order_i[k]] = True
+        m = humans.shape[1]
+        for k in range(m):
+            if k < n_seen:
+                i = order_i[k]
+                humans[b, k, 0] = S.pos[b, i, 0] - rx
+                humans[b, k, 1] = S.pos[b, i, 1] - ry
+                humans[b, k, 2] = S.vel[b, i, 0]
+                humans[b, k, 3] = S.vel[b, i, 1]
+                if P.pos_noise > 0.0:
+                    humans[b, k, 0] += P.pos_noise * normal(S.rng, b)
+                    humans[b, k, 1] += P.pos_noise * normal(S.rng, b)
+                if P.vel_noise > 0.0:
+                    humans[b, k, 2] += P.vel_noise * normal(S.rng, b)
+                    humans[b, k, 3] += P.vel_noise * normal(S.rng, b)
+                human_mask[b, k] = True
+            else:
+                humans[b, k, :] = 0.0
+                human_mask[b, k] = False
+
+        if circles.shape[1] > 0:
+            _obstacle_circles(S, b, rx, ry, circle_spacing, circles[b], circle_mask[b])
+        if edges.shape[1] > 0:
+            for e in range(edges.shape[1]):
+                if e < S.n_verts[b]:
+                    j = S.nxt[b, e]
+                    edges[b, e, 0] = S.verts[b, e, 0] - rx
+                    edges[b, e, 1] = S.verts[b, e, 1] - ry
+                    edges[b, e, 2] = S.verts[b, j, 0] - rx
+                    edges[b, e, 3] = S.verts[b, j, 1] - ry
+                    edge_mask[b, e] = True
+                else:
+                    edges[b, e, :] = 0.0
+                    edge_mask[b, e] = False
+        if grid.shape[1] > 0:
+            _human_grid(humans[b], human_mask[b], th, hr, grid_res, grid[b])
+
+
+@njit(cache=True)
+def _obstacle_circles(S, b, rx, ry, spacing, out, out_mask):
+    """Circles of diameter ``spacing`` along every rectangle edge (not the walls)."""
+    n = 0
+    cap = out.shape[0]
+    out_mask[:] = False
+    for k in range(S.n_rects[b]):
+        base = 4 * k  # rectangle k owns vertices 4k..4k+3 (world.build_edges)
+        for m in range(4):
+            e = base + m
+            j = S.nxt[b, e]
+            ax = S.verts[b, e, 0]
+            ay = S.verts[b, e, 1]
+            length = math.sqrt((S.verts[b, j, 0] - ax) ** 2 + (S.verts[b, j, 1] - ay) ** 2)
+            count = max(1, int(math.ceil(length / spacing)))
+            for c in range(count):
+                if n >= cap:
+                    return
+                t = c / count
+                out[n, 0] = ax + t * (S.verts[b, j, 0] - ax) - rx
+                out[n, 1] = ay + t * (S.verts[b, j, 1] - ay) - ry
+                out_mask[n] = True
+                n += 1
+    for c in range(n, cap):
+        out[c, 0] = 0.0
+        out[c, 1] = 0.0
+
+
+@njit(cache=True)
+def _human_grid(humans, human_mask, theta, radius, res, out):
+    g = out.shape[0]
+    out[:, :] = 0.0
+    c = math.cos(theta)
+    s = math.sin(theta)
+    centre = 0.5 * g
+    for k in range(humans.shape[0]):
+        if not human_mask[k]:
+            continue
+        # robot frame: x forward, y left
+        fx = c * humans[k, 0] + s * humans[k, 1]
+        fy = -s * humans[k, 0] + c * humans[k, 1]
+        lo_r = max(0, int(math.floor((fx - radius) / res + centre)))
+        hi_r = min(g - 1, int(math.floor((fx + radius) / res + centre)))
+        lo_c = max(0, int(math.floor((fy - radius) / res + centre)))
+        hi_c = min(g - 1, int(math.floor((fy + radius) / res + centre)))
+        for r in range(lo_r, hi_r + 1):
+            for col in range(lo_c, hi_c + 1):
+                # cell centre inside the disc, or the disc centre inside the cell
+                cx = (r + 0.5 - centre) * res
+                cy = (col + 0.5 - centre) * res
+                inside = (cx - fx) ** 2 + (cy - fy) ** 2 <= radius * radius
+                holds = (abs(cx - fx) <= 0.5 * res) and (abs(cy - fy) <= 0.5 * res)
+                if inside or holds:
+                    out[r, col] = 1.0

@@ -1,0 +1,206 @@
+"""The batched simulator state (structure of arrays) and the scalar parameters.
+
+Everything the step needs lives in two named tuples that numba kernels take whole:
+
+* :class:`Params` - scalars derived once from a :class:`~heightnav.config.ScenarioConfig`.
+* :class:`State` - arrays with a leading batch axis B. Agents for ORCA are the
+  ``H = max humans`` humans followed by the robot at index ``H``; ``human_*`` views in
+  :class:`~heightnav.sim.env.BatchedNavEnv` slice the first H.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..config import ScenarioConfig
+
+# outcome codes of an episode (``State.outcome``)
+RUNNING, SUCCESS, COLLISION_HUMAN, COLLISION_OBSTACLE, COLLISION_WALL, TIMEOUT = range(6)
+OUTCOME_NAMES = ("running", "success", "collision_human", "collision_obstacle",
+                 "collision_wall", "timeout")
+
+# fallbacks taken by world generation (``State.fallbacks`` columns)
+FALLBACK_NAMES = ("obstacle_gap_relaxed", "obstacles_dropped", "robot_rule_dropped",
+                  "robot_placement_failed", "humans_dropped", "human_goal_fallback")
+
+# reward terms (``State.reward_terms`` columns)
+REWARD_TERMS = ("goal", "collision", "discomfort", "progress", "spin", "time", "reverse")
+
+
+class Params(NamedTuple):
+    time_step: float
+    max_steps: int
+    half: float  # half arena side
+    # humans
+    human_min: int
+    human_max: int
+    static_min: int
+    static_max: int
+    human_radius: float
+    speed_min: float
+    speed_max: float
+    reactive_fraction: float
+    circle_radius: float
+    circle_noise: float
+    goal_tolerance: float
+    stuck_window: int
+    stuck_interval: int
+    stuck_speed: float
+    safety_margin: float
+    neighbor_dist: float
+    max_neighbors: int
+    time_horizon: float
+    time_horizon_obst: float
+    human_tries: int
+    # obstacles
+    obstacle_min: int
+    obstacle_max: int
+    size_mean: float
+    size_std: float
+    size_min: float
+    size_max: float
+    min_gap: float
+    rotate: bool
+    obstacle_tries: int
+    # robot
+    robot_radius: float
+    max_speed: float
+    max_rotation: float
+    delta_speed: float
+    delta_rotation: float
+    goal_dist_min: float
+    goal_dist_max: float
+    min_crossed: int
+    robot_tries: int
+    bicycle: bool
+    wheel_noise: float
+    start_delay: int
+    track_width: float
+    wheelbase: float
+    max_steering: float
+    command_delay: int
+    # reward
+    reference_reward: bool
+    goal_reward: float
+    collision_penalty: float
+    goal_radius: float
+    discomfort_dist: float
+    potential_scale: float
+    spin_scale: float
+    time_penalty: float
+    # sensing
+    num_rays: int
+    ray_range: float
+    detect_half_fov: float  # radians
+    detect_min: float
+    detect_max: float
+    occlusion: bool
+    pos_noise: float
+    vel_noise: float
+    max_obs_humans: int
+
+
+def make_params(cfg: ScenarioConfig) -> Params:
+    h, o, r, s, w, rw = cfg.humans, cfg.obstacles, cfg.robot, cfg.sensors, cfg.world, cfg.reward
+    return Params(
+        time_step=w.time_step, max_steps=w.max_steps, half=w.arena_size / 2,
+        human_min=h.count_min, human_max=h.count_max, static_min=h.static_min,
+        static_max=h.static_max, human_radius=h.radius, speed_min=h.pref_speed_min,
+        speed_max=h.pref_speed_max, reactive_fraction=h.reactive_fraction,
+        circle_radius=h.circle_radius, circle_noise=h.circle_noise,
+        goal_tolerance=h.goal_tolerance, stuck_window=h.stuck_window,
+        stuck_interval=h.stuck_check_interval, stuck_speed=h.stuck_speed,
+        safety_margin=h.safety_margin, neighbor_dist=h.neighbor_dist,
+        max_neighbors=h.max_neighbors, time_horizon=h.time_horizon,
+        time_horizon_obst=h.time_horizon_obst, human_tries=h.max_placement_tries,
+        obstacle_min=o.count_min, obstacle_max=o.count_max, size_mean=o.size_mean,
+        size_std=o.size_std, size_min=o.size_min, size_max=o.size_max, min_gap=o.min_gap,
+        rotate=o.rotate, obstacle_tries=o.max_placement_tries,
+        robot_radius=r.radius, max_speed=r.max_speed, max_rotation=r.max_rotation,
+        delta_speed=r.delta_speed, delta_rotation=r.delta_rotation,
+        goal_dist_min=r.goal_dist_min, goal_dist_max=r.goal_dist_max,
+        min_crossed=r.min_crossed_obstacles, robot_tries=r.max_placement_tries,
+        bicycle=r.kinematics == "bicycle", wheel_noise=r.wheel_noise_std,
+        start_delay=r.start_delay_steps, track_width=r.track_width, wheelbase=r.wheelbase,
+        max_steering=r.max_steering, command_delay=r.command_delay_steps,
+        reference_reward=rw.variant == "reference", goal_reward=rw.goal_reward,
+        collision_penalty=rw.collision_penalty, goal_radius=cfg.goal_radius,
+        discomfort_dist=rw.discomfort_dist, potential_scale=rw.potential_scale,
+        spin_scale=rw.spin_scale, time_penalty=rw.time_penalty,
+        num_rays=s.num_rays, ray_range=s.ray_range,
+        detect_half_fov=math.radians(s.detection_fov) / 2, detect_min=s.detection_range_min,
+        detect_max=s.detection_range_max, occlusion=s.occlusion,
+        pos_noise=s.position_noise_std, vel_noise=s.velocity_noise_std,
+        max_obs_humans=cfg.max_humans,
+    )
+
+
+class State(NamedTuple):
+    # ORCA agents: humans 0..H-1, robot at H
+    pos: np.ndarray  # (B, A, 2)
+    vel: np.ndarray  # (B, A, 2) world-frame velocity
+    pref: np.ndarray  # (B, A, 2) preferred velocity
+    radius: np.ndarray  # (B, A) ORCA radius = body radius + safety margin
+    max_speed: np.ndarray  # (B, A)
+    active: np.ndarray  # (B, A) bool: the agent exists in this episode
+    compute: np.ndarray  # (B, A) bool: ORCA computes its velocity (dynamic humans)
+    ignore: np.ndarray  # (B, A, A) bool: agent i does not react to agent j
+    goal: np.ndarray  # (B, A, 2) goals (robot goal at index H)
+    reactive: np.ndarray  # (B, A) bool
+    speed_hist: np.ndarray  # (B, H, W) recent speeds of humans
+    # robot
+    theta: np.ndarray  # (B,)
+    v: np.ndarray  # (B,) commanded translational velocity
+    w: np.ndarray  # (B,) commanded rotational velocity
+    cmd_hist: np.ndarray  # (B, D+1, 2) commands waiting for the bicycle delay
+    # static geometry
+    rects: np.ndarray  # (B, O, 5) cx, cy, half_w, half_h, angle
+    n_rects: np.ndarray  # (B,)
+    verts: np.ndarray  # (B, V, 2)
+    nxt: np.ndarray  # (B, V)
+    prv: np.ndarray  # (B, V)
+    vdir: np.ndarray  # (B, V, 2)
+    convex: np.ndarray  # (B, V)
+    n_verts: np.ndarray  # (B,)
+    # episode bookkeeping
+    rng: np.ndarray  # (B,) uint64 stream
+    seed: np.ndarray  # (B,) int64 episode seed
+    step: np.ndarray  # (B,) steps taken
+    outcome: np.ndarray  # (B,) int, RUNNING until the step that ends the episode
+    prev_goal_dist: np.ndarray  # (B,)
+    path_length: np.ndarray  # (B,)
+    min_human_dist: np.ndarray  # (B,) smallest robot-human surface distance so far
+    near_human_steps: np.ndarray  # (B,) steps with a human within discomfort_dist
+    reward_terms: np.ndarray  # (B, len(REWARD_TERMS)) of the last step
+    episode_return: np.ndarray  # (B,)
+    fallbacks: np.ndarray  # (B, len(FALLBACK_NAMES)) counts of this episode
+
+
+def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
+    n_h = cfg.humans.count_max
+    n_a = n_h + 1
+    n_o = cfg.obstacles.count_max
+    n_v = 4 * n_o + 4
+    b = n_envs
+    return State(
+        pos=np.zeros((b, n_a, 2)), vel=np.zeros((b, n_a, 2)), pref=np.zeros((b, n_a, 2)),
+        radius=np.zeros((b, n_a)), max_speed=np.zeros((b, n_a)),
+        active=np.zeros((b, n_a), np.bool_), compute=np.zeros((b, n_a), np.bool_),
+        ignore=np.zeros((b, n_a, n_a), np.bool_), goal=np.zeros((b, n_a, 2)),
+        reactive=np.zeros((b, n_a), np.bool_),
+        speed_hist=np.zeros((b, n_h, cfg.humans.stuck_window)),
+        theta=np.zeros(b), v=np.zeros(b), w=np.zeros(b),
+        cmd_hist=np.zeros((b, cfg.robot.command_delay_steps + 1, 2)),
+        rects=np.zeros((b, n_o, 5)), n_rects=np.zeros(b, np.int64),
+        verts=np.zeros((b, n_v, 2)), nxt=np.zeros((b, n_v), np.int64),
+        prv=np.zeros((b, n_v), np.int64), vdir=np.zeros((b, n_v, 2)),
+        convex=np.zeros((b, n_v), np.bool_), n_verts=np.zeros(b, np.int64),
+        rng=np.zeros(b, np.uint64), seed=np.zeros(b, np.int64), step=np.zeros(b, np.int64),
+        outcome=np.zeros(b, np.int64), prev_goal_dist=np.zeros(b), path_length=np.zeros(b),
+        min_human_dist=np.full(b, np.inf), near_human_steps=np.zeros(b, np.int64),
+        reward_terms=np.zeros((b, len(REWARD_TERMS))), episode_return=np.zeros(b),
+        fallbacks=np.zeros((b, len(FALLBACK_NAMES)), np.int64),
+    )

@@ -1,0 +1,301 @@
+"""World generation: obstacles, robot start/goal, humans; one numba kernel per batch.
+
+An episode's world is a pure function of its seed: env ``b`` draws everything from
+its own stream ``State.rng[b]``, seeded from ``State.seed[b]``. Every placement rule
+has a bounded number of tries and an explicit, counted fallback
+(:data:`~heightnav.sim.state.FALLBACK_NAMES`); nothing loops forever.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .geometry import obstacle_distance, segment_hits_rect
+from .orca import _add_polygon
+from .rng import normal, randint, uniform, uniform_range
+
+# fallback columns (see state.FALLBACK_NAMES)
+FB_GAP, FB_OBST_DROP, FB_RULE, FB_ROBOT, FB_HUMAN_DROP, FB_GOAL = range(6)
+_CLEAR = 0.05  # free margin kept around bodies at placement (m)
+
+
+@njit(cache=True)
+def _rects_separated(a, b, gap):
+    """True if oriented rectangles a and b (cx, cy, hw, hh, angle) are >= gap apart
+    along one of their four edge normals (separating-axis test)."""
+    for which in range(2):
+        ang = a[4] if which == 0 else b[4]
+        for k in range(2):
+            ax = math.cos(ang + k * 0.5 * math.pi)
+            ay = math.sin(ang + k * 0.5 * math.pi)
+            ra = abs(a[2] * (math.cos(a[4]) * ax + math.sin(a[4]) * ay)) + abs(
+                a[3] * (-math.sin(a[4]) * ax + math.cos(a[4]) * ay))
+            rb = abs(b[2] * (math.cos(b[4]) * ax + math.sin(b[4]) * ay)) + abs(
+                b[3] * (-math.sin(b[4]) * ax + math.cos(b[4]) * ay))
+            dist = abs((b[0] - a[0]) * ax + (b[1] - a[1]) * ay)
+            if dist - ra - rb >= gap:
+                return True
+    return False
+
+
+@njit(cache=True)
+def _place_obstacles(S, P, b):
+    rng = S.rng
+    n_want = randint(rng, b, P.obstacle_min, P.obstacle_max)
+    rects = S.rects[b]
+    gap = P.min_gap
+    n = 0
+    cand = np.zeros(5)
+    for _ in range(n_want):
+        placed = False
+        while not placed:
+            for _t in range(P.obstacle_tries):
+                wdt = min(P.size_max, max(P.size_min, P.size_mean + P.size_std * normal(rng, b)))
+                lng = min(P.size_max, max(P.size_min, P.size_mean + P.size_std * normal(rng, b)))
+                ang = uniform_range(rng, b, 0.0, math.pi) if P.rotate else 0.0
+                c = abs(math.cos(ang))
+                s = abs(math.sin(ang))
+                ext_x = c * wdt / 2 + s * lng / 2
+                ext_y = s * wdt / 2 + c * lng / 2
+                if ext_x >= P.half or ext_y >= P.half:
+                    continue
+                cand[0] = uniform_range(rng, b, -P.half + ext_x, P.half - ext_x)
+                cand[1] = uniform_range(rng, b, -P.half + ext_y, P.half - ext_y)
+                cand[2] = wdt / 2
+                cand[3] = lng / 2
+                cand[4] = ang
+                ok = True
+                for k in range(n):
+                    if not _rects_separated(rects[k], cand, gap):
+                        ok = False
+                        break
+                if ok:
+                    rects[n, :] = cand
+                    n += 1
+                    placed = True
+                    break
+            if not placed:
+                gap *= 0.5
+                S.fallbacks[b, FB_GAP] += 1
+                if gap < 0.05:
+                    S.fallbacks[b, FB_OBST_DROP] += 1
+                    break
+    S.n_rects[b] = n
+
+
+@njit(cache=True)
+def _build_edges(S, P, b):
+    """Obstacle polygons for ORCA and rays: rectangles CCW, then the arena CW."""
+    poly = np.empty((4, 2))
+    count = 0
+    for k in range(S.n_rects[b]):
+        cx, cy, hw, hh, ang = S.rects[b, k]
+        c = math.cos(ang)
+        s = math.sin(ang)
+        for m in range(4):
+            lx = -hw if m == 0 or m == 3 else hw
+            ly = -hh if m < 2 else hh
+            poly[m, 0] = cx + c * lx - s * ly
+            poly[m, 1] = cy + s * lx + c * ly
+        count = _add_polygon(poly, S.verts[b], S.nxt[b], S.prv[b], S.vdir[b], S.convex[b],
+                             count)
+    h = P.half
+    poly[0, 0], poly[0, 1] = -h, -h
+    poly[1, 0], poly[1, 1] = -h, h
+    poly[2, 0], poly[2, 1] = h, h
+    poly[3, 0], poly[3, 1] = h, -h
+    count = _add_polygon(poly, S.verts[b], S.nxt[b], S.prv[b], S.vdir[b], S.convex[b], count)
+    S.n_verts[b] = count
+
+
+@njit(cache=True)
+def is_free(S, P, b, x, y, radius):
+    """A disc of ``radius`` at (x, y) is inside the arena and clear of all rectangles."""
+    if abs(x) > P.half - radius - _CLEAR or abs(y) > P.half - radius - _CLEAR:
+        return False
+    return obstacle_distance(x, y, S.rects[b], S.n_rects[b]) > radius + _CLEAR
+
+
+@njit(cache=True)
+def _place_robot(S, P, b):
+    rng = S.rng
+    H = S.pos.shape[1] - 1
+    rr = P.robot_radius
+    lim = P.half - rr - _CLEAR
+    best = -1
+    sx = sy = gx = gy = 0.0
+    tries = P.robot_tries
+    t = 0
+    while t < tries or (best < 0 and t < 10 * tries):
+        t += 1
+        x0 = uniform_range(rng, b, -lim, lim)
+        y0 = uniform_range(rng, b, -lim, lim)
+        if not is_free(S, P, b, x0, y0, rr + 0.25):
+            continue
+        dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)
+        ang = uniform_range(rng, b, -math.pi, math.pi)
+        x1 = x0 + dist * math.cos(ang)
+        y1 = y0 + dist * math.sin(ang)
+        if not is_free(S, P, b, x1, y1, rr + 0.25):
+            continue
+        crossed = 0
+        if P.min_crossed > 0:
+            for k in range(S.n_rects[b]):
+                r = S.rects[b, k]
+                if segment_hits_rect(x0, y0, x1, y1, r[0], r[1], r[2], r[3], r[4]):
+                    crossed += 1
+        if crossed > best:
+            best = crossed
+            sx, sy, gx, gy = x0, y0, x1, y1
+        if best >= P.min_crossed:
+            break
+    if best < 0:
+        # no free start/goal pair found: keep the arena centre line, counted
+        S.fallbacks[b, FB_ROBOT] += 1
+        sx, sy, gx, gy = -0.5 * P.goal_dist_min, 0.0, 0.5 * P.goal_dist_min, 0.0
+    elif best < P.min_crossed:
+        S.fallbacks[b, FB_RULE] += 1
+    S.pos[b, H, 0] = sx
+    S.pos[b, H, 1] = sy
+    S.goal[b, H, 0] = gx
+    S.goal[b, H, 1] = gy
+    S.theta[b] = uniform_range(rng, b, -math.pi, math.pi)
+
+
+@njit(cache=True)
+def _clear_of_agents(S, P, b, x, y, n_placed):
+    H = S.pos.shape[1] - 1
+    hr = P.human_radius
+    for j in range(n_placed):
+        if (S.pos[b, j, 0] - x) ** 2 + (S.pos[b, j, 1] - y) ** 2 < (2 * hr + _CLEAR) ** 2:
+            return False
+    near = hr + P.robot_radius + 0.3
+    for k in range(2):  # robot start and robot goal
+        px = S.pos[b, H, 0] if k == 0 else S.goal[b, H, 0]
+        py = S.pos[b, H, 1] if k == 0 else S.goal[b, H, 1]
+        if (px - x) ** 2 + (py - y) ** 2 < near * near:
+            return False
+    return True
+
+
+@njit(cache=True)
+def random_human_goal(S, P, b, i):
+    """A new uniformly random free goal for human i; mirrored position as fallback."""
+    hr = P.human_radius
+    lim = P.half - hr - _CLEAR
+    for _t in range(P.human_tries):
+        x = uniform_range(S.rng, b, -lim, lim)
+        y = uniform_range(S.rng, b, -lim, lim)
+        if is_free(S, P, b, x, y, hr):
+            S.goal[b, i, 0] = x
+            S.goal[b, i, 1] = y
+            return
+    S.fallbacks[b, FB_GOAL] += 1
+    S.goal[b, i, 0] = -S.pos[b, i, 0]
+    S.goal[b, i, 1] = -S.pos[b, i, 1]
+
+
+@njit(cache=True)
+def _place_humans(S, P, b):
+    rng = S.rng
+    H = S.pos.shape[1] - 1
+    hr = P.human_radius
+    n_h = randint(rng, b, P.human_min, P.human_max)
+    n_static = randint(rng, b, P.static_min, min(P.static_max, n_h))
+    lim = P.half - hr - _CLEAR
+    n = 0
+    for k in range(n_h):
+        dynamic = k < n_h - n_static
+        placed = False
+        for _t in range(P.human_tries):
+            if dynamic:
+                ang = uniform_range(rng, b, -math.pi, math.pi)
+                x = P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
+                                                                     P.circle_noise)
+                y = P.circle_radius * math.sin(ang) + uniform_range(rng, b, -P.circle_noise,
+                                                                     P.circle_noise)
+            else:
+                x = uniform_range(rng, b, -lim, lim)
+                y = uniform_range(rng, b, -lim, lim)
+            if is_free(S, P, b, x, y, hr) and _clear_of_agents(S, P, b, x, y, n):
+                placed = True
+                break
+        if not placed:
+            S.fallbacks[b, FB_HUMAN_DROP] += 1
+            continue
+        S.pos[b, n, 0] = x
+        S.pos[b, n, 1] = y
+        S.active[b, n] = True
+        S.radius[b, n] = hr + P.safety_margin
+        if dynamic:
+            S.compute[b, n] = True
+            S.max_speed[b, n] = uniform_range(rng, b, P.speed_min, P.speed_max)
+            S.reactive[b, n] = uniform(rng, b) < P.reactive_fraction
+            # circle crossing: goal opposite the start; random free goal if blocked
+            gx = -P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
+                                                                   P.circle_noise)
+            gy = -P.circle_radius * math.sin(ang) + uniform_range(rng, b, -P.circle_noise,
+                                                                   P.circle_noise)
+            if is_free(S, P, b, gx, gy, hr):
+                S.goal[b, n, 0] = gx
+                S.goal[b, n, 1] = gy
+            else:
+                random_human_goal(S, P, b, n)
+        else:
+            S.goal[b, n, 0] = x
+            S.goal[b, n, 1] = y
+        n += 1
+    # reactive humans see the robot (agent H); the others do not
+    for i in range(H):
+        S.ignore[b, i, H] = not S.reactive[b, i]
+
+
+@njit(cache=True)
+def reset_envs(S, P, mask, seeds, seed_rng):
+    """Start a new episode in every env b with ``mask[b]`` from ``seeds[b]``.
+
+    ``seed_rng`` holds the scrambled seeds (see :func:`heightnav.sim.rng.seed_state`).
+    """
+    H = S.pos.shape[1] - 1
+    for b in range(S.pos.shape[0]):
+        if not mask[b]:
+            continue
+        S.seed[b] = seeds[b]
+        S.rng[b] = seed_rng[b]
+        S.pos[b] = 0.0
+        S.vel[b] = 0.0
+        S.pref[b] = 0.0
+        S.goal[b] = 0.0
+        S.radius[b] = 0.0
+        S.max_speed[b] = 0.0
+        S.active[b] = False
+        S.compute[b] = False
+        S.reactive[b] = False
+        S.ignore[b] = False
+        S.speed_hist[b] = 0.0
+        S.rects[b] = 0.0
+        S.fallbacks[b] = 0
+        _place_obstacles(S, P, b)
+        _build_edges(S, P, b)
+        _place_robot(S, P, b)
+        _place_humans(S, P, b)
+        # the robot as an ORCA agent, seen by reactive humans only
+        S.active[b, H] = True
+        S.radius[b, H] = P.robot_radius + P.safety_margin
+        S.max_speed[b, H] = P.max_speed
+        S.v[b] = 0.0
+        S.w[b] = 0.0
+        S.cmd_hist[b] = 0.0
+        S.step[b] = 0
+        S.outcome[b] = 0
+        dx = S.goal[b, H, 0] - S.pos[b, H, 0]
+        dy = S.goal[b, H, 1] - S.pos[b, H, 1]
+        S.prev_goal_dist[b] = math.sqrt(dx * dx + dy * dy)
+        S.path_length[b] = 0.0
+        S.min_human_dist[b] = np.inf
+        S.near_human_steps[b] = 0
+        S.reward_terms[b] = 0.0
+        S.episode_return[b] = 0.0

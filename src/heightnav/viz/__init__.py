@@ -1,0 +1,1 @@
+"""Episode rendering (GIF, MP4, PNG strips)."""
