@@ -451,10 +451,11 @@ def _validate(cfg: ScenarioConfig) -> None:
     inner = w.arena_size - 2 * r.radius
     _check(r.goal_dist_min < inner * math.sqrt(2), "world.arena_size", w.arena_size,
            f"arena too small for robot.goal_dist_min={r.goal_dist_min}")
-    # Each obstacle needs at least a (size_min + min_gap)-sided square of its own; the
-    # minimum gap is relaxed by generation, so we check with the smallest gap we use.
-    footprint = (o.size_min + o.min_gap / 8) ** 2
-    _check(o.count_max * footprint < 0.5 * w.arena_size**2, "obstacles.count_max", o.count_max,
+    # A typical small obstacle (one std below the mean size) plus half the wanted gap
+    # must fit count_max times into the arena; beyond that generation would mostly
+    # relax gaps and drop obstacles, i.e. not produce the scenario asked for.
+    footprint = (max(o.size_min, o.size_mean - o.size_std) + o.min_gap / 2) ** 2
+    _check(o.count_max * footprint <= w.arena_size**2, "obstacles.count_max", o.count_max,
            f"more obstacles than can be placed in a {w.arena_size} m arena")
     body = (2 * h.radius) ** 2
     _check(h.count_max * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,

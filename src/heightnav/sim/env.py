@@ -207,8 +207,8 @@ class BatchedNavEnv:
         buf = self._buf
         sc = self.cfg.sensors
         observe(
-            self.state, self.params, self._ray_table, mask, buf["robot"], buf["point_cloud"], buf["humans"],
-            buf["human_mask"], self.detected,
+            self.state, self.params, self._ray_table, mask, buf["robot"],
+            buf["point_cloud"], buf["humans"], buf["human_mask"], self.detected,
             buf.get("lidar", self._empty2[:, :, 0]), sc.lidar_with_humans,
             buf.get("obstacle_circles", self._empty2),
             buf.get("obstacle_circle_mask", self._emptym), sc.obstacle_circle_spacing,

@@ -9,8 +9,9 @@ drawn from the simulator state and the observation (the same rays the policy saw
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
