@@ -287,3 +287,47 @@ def test_optional_observation_modes():
     assert obs["human_grid"].sum() > 0 or not obs["human_mask"].any()
     base = BatchedNavEnv("train", num_envs=4)
     assert "lidar" not in base.reset(seed=0)[0]
+
+
+def test_reactive_fraction_and_robot_visibility_masks():
+    env = BatchedNavEnv("more_crowded", num_envs=256)
+    env.reset(seed=0)
+    s = env.state
+    H = env.max_humans
+    dyn = s.compute[:, :H]
+    frac = s.reactive[:, :H][dyn].mean()
+    assert 0.15 < frac < 0.25  # 20% of dynamic humans react to the robot
+    # reactive humans see the robot (agent H), the others ignore it; nobody ignores humans
+    assert np.array_equal(s.ignore[:, :H, H][dyn], ~s.reactive[:, :H][dyn])
+    assert not s.ignore[:, :H, :H].any()
+    static = s.active[:, :H] & ~s.compute[:, :H]
+    assert static.any()
+    pos0 = s.pos[:, :H].copy()
+    for _ in range(5):
+        env.step(np.full(256, 4))
+    still = static & (s.step[:, None] == 5)
+    assert np.array_equal(s.pos[:, :H][still], pos0[still])  # static humans never move
+
+
+def test_humans_get_new_goals_on_arrival_and_when_stuck():
+    over = {"humans.count_min": 1, "humans.count_max": 1, "humans.static_max": 0,
+            "obstacles.count_min": 0, "obstacles.count_max": 0}
+    env = BatchedNavEnv("train", num_envs=1, overrides=over, autoreset=False)
+    env.reset(seed=4)
+    s = env.state
+    # arrival: put the goal right next to the human
+    s.goal[0, 0] = s.pos[0, 0] + np.array([0.05, 0.0])
+    old = s.goal[0, 0].copy()
+    env.step(np.array([4]))
+    assert not np.allclose(s.goal[0, 0], old)
+    # stuck: the human cannot move (max speed 0) -> new goal at the next check
+    env.reset(seed=5)
+    s.max_speed[0, 0] = 0.0
+    old = s.goal[0, 0].copy()
+    changed_at = None
+    for t in range(1, 40):
+        env.step(np.array([4]))
+        if not np.allclose(s.goal[0, 0], old):
+            changed_at = t
+            break
+    assert changed_at == env.cfg.humans.stuck_window  # first check with a full window

@@ -480,13 +480,24 @@ def orca_batch(pos, vel, pref, radius, max_speed, active, compute, ignore, verts
     nb_dist = np.empty(max(verts.shape[1], n_agents) + 1)
     out = np.empty(2)
     for b in range(n_env):
+        pos_b = pos[b]
+        vel_b = vel[b]
+        pref_b = pref[b]
+        radius_b = radius[b]
+        speed_b = max_speed[b]
+        active_b = active[b]
+        ignore_b = ignore[b]
+        verts_b = verts[b]
+        nxt_b = nxt[b]
+        prv_b = prv[b]
+        vdir_b = vdir[b]
+        convex_b = convex[b]
         for i in range(n_agents):
-            if compute[b, i] and active[b, i]:
-                _agent_velocity(i, pos[b], vel[b], pref[b], radius[b], max_speed[b], active[b],
-                                ignore[b], verts[b], nxt[b], prv[b], vdir[b], convex[b],
-                                n_verts[b], time_step, neighbor_dist, max_neighbors,
-                                time_horizon, time_horizon_obst, lp, ld, nb_idx, nb_dist,
-                                proj_p, proj_d, out)
+            if compute[b, i] and active_b[i]:
+                _agent_velocity(i, pos_b, vel_b, pref_b, radius_b, speed_b, active_b, ignore_b,
+                                verts_b, nxt_b, prv_b, vdir_b, convex_b, n_verts[b], time_step,
+                                neighbor_dist, max_neighbors, time_horizon, time_horizon_obst,
+                                lp, ld, nb_idx, nb_dist, proj_p, proj_d, out)
                 new_vel[b, i, 0] = out[0]
                 new_vel[b, i, 1] = out[1]
             else:
