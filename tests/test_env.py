@@ -120,7 +120,7 @@ def test_no_human_penetrates_obstacles_over_long_runs():
     s = env.state
     H = env.max_humans
     hr = env.cfg.humans.radius
-    worst = 0.0
+    worst = -np.inf  # largest (body radius - clearance); > 0 would be penetration
     for _ in range(1500):
         env.step(np.full(32, 4))  # robot keeps still-ish, humans roam
         for b in range(32):
@@ -130,7 +130,8 @@ def test_no_human_penetrates_obstacles_over_long_runs():
                                           s.n_rects[b])
                     w = wall_distance(s.pos[b, i, 0], s.pos[b, i, 1], env.params.half)
                     worst = max(worst, hr - min(d, w))
-    print(f"worst human penetration into obstacles/walls: {worst * 100:.3f} cm")
+    print(f"worst human penetration into obstacles/walls: {worst * 100:.3f} cm "
+          "(negative: the closest approach stayed that far outside)")
     assert worst <= 0.01
 
 
