@@ -85,12 +85,10 @@ class BatchedNavEnv:
         b = self.num_envs
         self._obs = {k: np.zeros((b, *shape), dtype) for k, (shape, dtype) in
                      self.obs_shapes.items()}
-        # kernels write float64 scratch that is cast once into the float32 outputs
-        self._buf = {k: np.zeros((b, *shape), np.float64 if dtype == np.float32 else dtype)
-                     for k, (shape, dtype) in self.obs_shapes.items()}
-        self._empty2 = np.zeros((b, 0, 2))
-        self._empty4 = np.zeros((b, 0, 4))
-        self._emptyg = np.zeros((b, 0, 0))
+        # the observation kernel computes in float64 and stores straight into these
+        self._empty2 = np.zeros((b, 0, 2), np.float32)
+        self._empty4 = np.zeros((b, 0, 4), np.float32)
+        self._emptyg = np.zeros((b, 0, 0), np.float32)
         self._emptym = np.zeros((b, 0), np.bool_)
         self._ray_table = ray_table(self.cfg.sensors.num_rays)
         self._new_vel = np.zeros_like(self.state.vel)
@@ -204,7 +202,7 @@ class BatchedNavEnv:
                 enumerate(FALLBACK_NAMES)}
 
     def _observe(self, mask: np.ndarray) -> None:
-        buf = self._buf
+        buf = self._obs
         sc = self.cfg.sensors
         observe(
             self.state, self.params, self._ray_table, mask, buf["robot"],
@@ -216,11 +214,6 @@ class BatchedNavEnv:
             buf.get("obstacle_edge_mask", self._emptym),
             buf.get("human_grid", self._emptyg), sc.grid_resolution,
         )
-        for k, out in self._obs.items():
-            if mask.all():
-                out[...] = buf[k]
-            else:
-                out[mask] = buf[k][mask]
 
     def _copy_obs(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._obs.items()}
