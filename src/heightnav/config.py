@@ -181,7 +181,9 @@ class SensorConfig:
 @dataclass
 class RewardConfig:
     variant: str = "paper"
-    """'paper' (eq. 1-3) or 'reference' (the authors' code)."""
+    """'paper' (eq. 1-3) or 'reference' (the authors' code: progress 2x clipped to
+    +-0.1, discomfort for humans only, and a reversing penalty; its magnitude is not
+    recorded, so heightnav uses -2 * time_penalty * |v| / max_speed while v < 0)."""
     goal_reward: float = 20.0
     """Reward on reaching the goal."""
     collision_penalty: float = -20.0
