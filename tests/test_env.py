@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from heightnav.sim.env import BatchedNavEnv
-from heightnav.sim.geometry import obstacle_distance, wall_distance
+from heightnav.sim.geometry import cast_ray, obstacle_distance, wall_distance
 from heightnav.sim.state import FALLBACK_NAMES
 
 
@@ -94,8 +94,6 @@ def test_occluded_humans_are_not_detected():
             if not s.active[b, i]:
                 continue
             # a human whose centre, and both sides, are behind an obstacle edge is hidden
-            from heightnav.sim.geometry import cast_ray
-
             rel = s.pos[b, i] - r
             dist = np.linalg.norm(rel)
             hidden = True
@@ -144,17 +142,11 @@ def test_reward_and_termination_use_the_state_after_the_action():
     H = env.max_humans
     rr = env.cfg.robot.radius
     seen = 0
-    for _ in range(400):
-        if s.outcome.all():
-            break
-        running = s.outcome == 0
-        acts = np.where(running, 7, 4)  # accelerate forward
+    # without autoreset a finished env may not be stepped again, so the loop runs until
+    # the first episodes end and checks every env at every step up to and including it
+    while not s.outcome.any():
         prev_goal = env.state.prev_goal_dist.copy()
-        live = np.flatnonzero(running)
-        if len(live) < 64:
-            # finished envs must not be stepped: step a fresh env object instead
-            break
-        obs, rew, term, trunc, info = env.step(acts)
+        obs, rew, term, trunc, info = env.step(np.full(64, 7))  # accelerate forward
         for b in range(64):
             p = s.pos[b, H]
             clear = min(obstacle_distance(p[0], p[1], s.rects[b], s.n_rects[b]),
