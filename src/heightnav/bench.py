@@ -74,3 +74,78 @@ def bench_sim(scenario: str, batch_sizes: list[int], env_steps: int, reference: 
         for b in batch_sizes:
             print(f"  ratio B={b}: {results[f'B={b}'] / ref_sps:,.0f}x")
     return results
+
+
+def policy_inputs(net, scenario: str, batch: int, seed: int = 0) -> dict:
+    """A real batch of observations for ``net`` (sensors it needs switched on). Keys no
+    simulator sensor provides yet (A* ``waypoints``, pure-pursuit ``subgoal``) are filled
+    with points between the robot and its goal."""
+    import torch
+
+    from .sim.env import BatchedNavEnv
+
+    env = BatchedNavEnv(scenario, num_envs=batch, overrides={**ALL_SENSORS})
+    obs, _ = env.reset(seed=seed)
+    robot = obs["robot"]
+    if "waypoints" in net.obs_keys:
+        f = np.linspace(1 / 6, 1.0, 6)[None, :, None]
+        start, goal = robot[:, None, 0:2], robot[:, None, 2:4]
+        obs["waypoints"] = (start + f * (goal - start)).astype(np.float32)
+    if "subgoal" in net.obs_keys:
+        obs["subgoal"] = (0.5 * (robot[:, 0:2] + robot[:, 2:4])).astype(np.float32)
+    return {k: torch.from_numpy(np.ascontiguousarray(obs[k])) for k in net.obs_keys}
+
+
+def time_forward(net, obs: dict, repeats: int) -> float:
+    """Median seconds of one recurrent step (no grad) over ``repeats`` calls."""
+    import torch
+
+    batch = next(iter(obs.values())).shape[0]
+    state = net.initial_state(batch)
+    start = torch.zeros(batch, dtype=torch.bool)
+    times = []
+    with torch.no_grad():
+        for _ in range(5):
+            net(obs, state, start)
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            net(obs, state, start)
+            times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def bench_policy(scenario: str = "train", batch_sizes: list[int] | None = None,
+                 names: list[str] | None = None, repeats: int = 200) -> dict[str, dict]:
+    """Per network: parameters, batch-1 forward on one thread, batched forwards."""
+    import torch
+
+    from .policies import NETWORKS, make
+
+    batch_sizes = batch_sizes or [1, 64, 256]
+    threads = torch.get_num_threads()
+    variants = [(n, n, {}) for n in (names or NETWORKS)]
+    if names is None:
+        tuned = {"human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
+                 "head_sizes": (128, 128)}
+        variants.insert(1, ("height (configs/height.yaml)", "height", tuned))
+    print(f"heightnav bench policy: scenario {scenario!r}, median of {repeats} forwards "
+          f"(one recurrent step, no grad); batch 1 on 1 thread, larger batches on {threads}")
+    header = f"  {'network':30s} {'params':>9s}" + "".join(
+        f" {'B=' + str(b) + ' ms':>11s}" for b in batch_sizes)
+    print(header)
+    results: dict[str, dict] = {}
+    for label, name, kw in variants:
+        torch.manual_seed(0)
+        net = make(name, scenario=scenario, **kw).eval()
+        row = {"params": net.num_parameters()}
+        for b in batch_sizes:
+            obs = policy_inputs(net, scenario, b)
+            torch.set_num_threads(1 if b == 1 else threads)
+            row[f"B={b}"] = time_forward(net, obs, repeats if b <= 64 else max(20, repeats // 5))
+        torch.set_num_threads(threads)
+        results[label] = row
+        print(f"  {label:30s} {row['params']:9,d}" + "".join(
+            f" {row[f'B={b}'] * 1e3:11.3f}" for b in batch_sizes))
+        sys.stdout.flush()
+    print("  reference HEIGHT: ~479k parameters, 2.4 ms per step (paper Table VI, with a GPU)")
+    return results

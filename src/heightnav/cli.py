@@ -36,10 +36,37 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from .rl.ppo import train
+
+    if args.resume:
+        if args.config or args.policy or args.scenario or args.init:
+            print("heightnav train: --resume continues the stored config; amend it with "
+                  "--set only", file=sys.stderr)
+            return 2
+        result = train(out=args.resume, overrides=args.set, resume=True,
+                       progress=not args.no_progress)
+    else:
+        overrides = list(args.set or [])
+        if args.policy:
+            overrides.append(f"policy={args.policy}")
+        if args.scenario:
+            overrides.append(f"scenario={args.scenario}")
+        result = train(args.config, out=args.out, overrides=overrides, init=args.init,
+                       progress=not args.no_progress)
+    print(json.dumps({k: result[k] for k in ("update", "timesteps", "stopped_by_signal",
+                                             "success_rate", "fps") if k in result},
+                     default=str))
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
-    if args.what != "sim":
-        print(f"unknown benchmark {args.what!r}", file=sys.stderr)
-        return 2
+    if args.what == "policy":
+        from .bench import bench_policy
+
+        bench_policy(args.scenario, [int(x) for x in args.batch_sizes.split(",")],
+                     names=args.names.split(",") if args.names else None)
+        return 0
     from .bench import bench_sim
 
     sizes = [int(x) for x in args.batch_sizes.split(",")]
@@ -83,10 +110,26 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scenario overrides, e.g. humans.count_max=12")
     r.set_defaults(func=_cmd_render)
 
-    b = sub.add_parser("bench", help="benchmarks: 'sim' = simulator throughput")
-    b.add_argument("what", choices=["sim"])
+    t = sub.add_parser("train", help="train a network with recurrent PPO")
+    t.add_argument("--config", default=None, help="training YAML, e.g. configs/height.yaml")
+    t.add_argument("--policy", default=None, help="registered network (default: the config's)")
+    t.add_argument("--scenario", default=None, help="scenario name or YAML (default: config's)")
+    t.add_argument("--out", default="runs/height", help="run folder (CSV, TensorBoard, ckpts)")
+    t.add_argument("--resume", default=None, metavar="RUN_DIR",
+                   help="continue the run in RUN_DIR from its latest checkpoint")
+    t.add_argument("--init", default=None, metavar="CHECKPOINT",
+                   help="start from these weights (fine-tuning), fresh optimizer and schedule")
+    t.add_argument("--set", nargs="*", default=None, metavar="FIELD=VALUE",
+                   help="config overrides, e.g. ppo.learning_rate=1e-4 total_steps=1e6")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=_cmd_train)
+
+    b = sub.add_parser("bench", help="benchmarks: 'sim' = simulator, 'policy' = networks")
+    b.add_argument("what", choices=["sim", "policy"])
+    b.add_argument("--names", default=None, help="policy: comma-separated networks (all)")
     b.add_argument("--scenario", default="train")
-    b.add_argument("--batch-sizes", default="1,16,64,256")
+    b.add_argument("--batch-sizes", default="1,16,64,256",
+                   help="sim: env batch sizes; policy: forward batch sizes (e.g. 1,64,256)")
     b.add_argument("--steps", type=int, default=20000,
                    help="env-steps to time per batch size (at least 20 batch steps)")
     b.add_argument("--no-reference", action="store_true",

@@ -288,6 +288,17 @@ def _coerce(hint: Any, value: Any, name: str) -> Any:
         if not isinstance(value, str):
             raise ConfigError(f"{name}: expected a string, got {value!r}")
         return value
+    origin = typing.get_origin(hint)
+    if origin is list:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{name}: expected a list, got {value!r}")
+        (item,) = typing.get_args(hint) or (Any,)
+        return [v if item is Any else _coerce(item, v, f"{name}[{i}]")
+                for i, v in enumerate(value)]
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{name}: expected a mapping, got {value!r}")
+        return dict(value)
     raise ConfigError(f"{name}: unsupported type {hint}")
 
 
@@ -462,3 +473,145 @@ def _validate(cfg: ScenarioConfig) -> None:
     body = (2 * h.radius) ** 2
     _check(h.count_max * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,
            f"more humans than can be placed in a {w.arena_size} m arena")
+
+
+# ---------------------------------------------------------------------------------------
+# training
+
+# Episode seeds are disjoint by construction: a training run with seed s draws its
+# episodes from [s * TRAIN_SEED_STRIDE, (s + 1) * TRAIN_SEED_STRIDE) (s < 1000), the
+# evaluation during training from VALIDATION_SEED_BASE + k, and tests (heightnav eval)
+# from TEST_SEED_BASE + offset + k.
+TRAIN_SEED_STRIDE = 1_000_000_000
+VALIDATION_SEED_BASE = 1_000_000_000_000
+TEST_SEED_BASE = 2_000_000_000_000
+
+
+@dataclass
+class PPOConfig:
+    learning_rate: float = 3e-4
+    """Adam step size at the start of training."""
+    anneal_lr: bool = True
+    """Decay the learning rate linearly to 0 over total_steps."""
+    adam_eps: float = 1e-5
+    """Adam epsilon."""
+    gamma: float = 0.99
+    """Discount factor."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    epochs: int = 4
+    """Passes over each rollout."""
+    num_minibatches: int = 4
+    """Minibatches per epoch; each holds whole env sequences (num_envs / num_minibatches)."""
+    clip_coef: float = 0.2
+    """PPO ratio clip."""
+    clip_value: bool = True
+    """Clip the value update around the rollout's values (same clip_coef)."""
+    value_coef: float = 0.5
+    """Weight of the value loss."""
+    entropy_coef: float = 0.01
+    """Weight of the entropy bonus."""
+    max_grad_norm: float = 0.5
+    """Global gradient-norm clip."""
+    normalize_advantages: bool = True
+    """Standardize advantages per minibatch."""
+    normalize_rewards: bool = False
+    """Divide rewards by a running std of the discounted return."""
+    target_kl: float = 0.0
+    """Stop an update's epochs early once the approximate KL exceeds this (0: off)."""
+    bootstrap_truncated: bool = True
+    """On a time-out, bootstrap with the value of the final observation (not a terminal)."""
+
+
+@dataclass
+class TrainConfig:
+    scenario: str = "train"
+    """Scenario name or YAML path to train on."""
+    scenario_overrides: list[str] = field(default_factory=list)
+    """``section.field=value`` overrides of the scenario."""
+    policy: str = "height"
+    """Registered network name (heightnav.policies.NETWORKS)."""
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments of the network (sizes, ablation switches)."""
+    seed: int = 0
+    """Run seed: torch init and the training episode seeds (0 <= seed < 1000)."""
+    total_steps: int = 20_000_000
+    """Environment steps to train for."""
+    num_envs: int = 64
+    """Environments stepped together in one batched simulator."""
+    rollout_steps: int = 32
+    """Steps per env per update (the PPO sequence length)."""
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    bf16: bool = False
+    """Run the network under bfloat16 autocast (weights and optimizer stay fp32). Only a
+    gain on CPUs with AMX / AVX512-BF16 or on GPUs: on an AVX2-only CPU torch's bf16
+    matmul is ~45x slower than fp32 (measured: 1.7 vs 79 GFLOP/s)."""
+    torch_threads: int = 0
+    """torch intra-op threads; 0 keeps torch's default."""
+    checkpoint_every: int = 50
+    """Write a checkpoint every this many updates (and on Ctrl-C / SIGTERM / the end)."""
+    keep_checkpoints: int = 5
+    """Numbered checkpoints kept (the paper selects the best of the last five)."""
+    eval_every: int = 200
+    """Greedy evaluation on validation seeds every this many updates (0: off)."""
+    eval_episodes: int = 100
+    """Episodes per evaluation."""
+    log_every: int = 1
+    """Write a CSV / TensorBoard row every this many updates."""
+    stats_window: int = 200
+    """Recent episodes behind the logged success / collision / timeout rates."""
+
+    def validate(self) -> TrainConfig:
+        _check(self.total_steps >= 1, "total_steps", self.total_steps, "must be >= 1")
+        _check(self.num_envs >= 1, "num_envs", self.num_envs, "must be >= 1")
+        _check(self.rollout_steps >= 1, "rollout_steps", self.rollout_steps, "must be >= 1")
+        _check(0 <= self.seed < 1000, "seed", self.seed, "must be in [0, 1000)")
+        p = self.ppo
+        _check(p.num_minibatches >= 1 and self.num_envs % p.num_minibatches == 0,
+               "ppo.num_minibatches", p.num_minibatches,
+               f"must be >= 1 and divide num_envs={self.num_envs}")
+        _check(p.epochs >= 1, "ppo.epochs", p.epochs, "must be >= 1")
+        _check(p.learning_rate > 0, "ppo.learning_rate", p.learning_rate, "must be > 0")
+        _check(0 <= p.gamma <= 1, "ppo.gamma", p.gamma, "must be in [0, 1]")
+        _check(0 <= p.gae_lambda <= 1, "ppo.gae_lambda", p.gae_lambda, "must be in [0, 1]")
+        _check(p.clip_coef > 0, "ppo.clip_coef", p.clip_coef, "must be > 0")
+        _check(p.max_grad_norm > 0, "ppo.max_grad_norm", p.max_grad_norm, "must be > 0")
+        for name in ("value_coef", "entropy_coef", "target_kl"):
+            _check(getattr(p, name) >= 0, f"ppo.{name}", getattr(p, name), "must be >= 0")
+        for name in ("checkpoint_every", "keep_checkpoints", "log_every", "stats_window"):
+            _check(getattr(self, name) >= 1, name, getattr(self, name), "must be >= 1")
+        for name in ("eval_every", "eval_episodes", "torch_threads"):
+            _check(getattr(self, name) >= 0, name, getattr(self, name), "must be >= 0")
+        from .policies import NETWORKS
+
+        _check(self.policy in NETWORKS, "policy", self.policy,
+               f"not a trainable network ({', '.join(NETWORKS)})")
+        load_scenario(self.scenario, self.scenario_overrides)
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+
+def load_train_config(
+    path: str | Path | dict[str, Any] | None = None,
+    overrides: dict[str, Any] | list[str] | None = None,
+) -> TrainConfig:
+    """A training config from a YAML file (or a dict), with ``a.b=value`` overrides."""
+    if path is None:
+        data: dict[str, Any] = {}
+    elif isinstance(path, dict):
+        data = dict(path)
+    else:
+        p = Path(path)
+        if not p.exists():
+            raise ConfigError(f"training config {str(p)!r}: does not exist")
+        try:
+            data = yaml.safe_load(p.read_text()) or {}
+        except yaml.YAMLError as err:
+            raise ConfigError(f"training config {str(p)!r}: invalid YAML: {err}") from None
+    _apply_overrides(data, overrides)
+    return _from_dict(TrainConfig, data, "").validate()

@@ -1,24 +1,79 @@
-"""Policies and planners behind one interface: ``policy(obs) -> actions`` on batches.
+"""Policies and planners behind one registry.
 
-Learned networks (HEIGHT and baselines) and model-based planners arrive with their
-issues; today the registry holds the simple goal-seeking controller used by the demo.
+Learned networks (``height`` and its ablations, ``homogat``, ``dsrnn``, ``astar_cnn``,
+``drl_vo``) are :class:`~heightnav.policies.base.RecurrentActorCritic` modules built
+with ``make(name, scenario=..., **overrides)``. Model-based controllers (today the
+demo's ``goal_seeker``) are callables ``policy(obs) -> actions`` built with
+``make(name, env)``.
 """
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
 from .simple import GoalSeeker
 
-_REGISTRY = {"goal_seeker": GoalSeeker}
+
+def _network_registry() -> dict[str, Any]:
+    # torch is imported only when a network is asked for: the simulator works without it
+    from .baselines import DRLVO, DSRNN, AStarCNN, HomoGAT
+    from .height import HeightNet
+
+    return {
+        "height": HeightNet,
+        "height_no_attn": partial(HeightNet, hh_attention=False, rh_attention=False),
+        "height_rh": partial(HeightNet, hh_attention=False, rh_attention=True),
+        "height_hh": partial(HeightNet, hh_attention=True, rh_attention=False),
+        "homogat": HomoGAT,
+        "dsrnn": DSRNN,
+        "astar_cnn": AStarCNN,
+        "drl_vo": DRLVO,
+    }
+
+
+NETWORKS = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn",
+            "astar_cnn", "drl_vo")
+PLANNERS = {"goal_seeker": GoalSeeker}
 
 
 def names() -> list[str]:
-    return sorted(_REGISTRY)
+    return sorted([*NETWORKS, *PLANNERS])
 
 
-def make(name: str, env: Any, **overrides: Any):
-    """Build the registered policy ``name`` for a :class:`BatchedNavEnv`."""
-    if name not in _REGISTRY:
-        raise KeyError(f"unknown policy {name!r} (registered: {', '.join(names())})")
-    return _REGISTRY[name](env, **overrides)
+def is_network(name: str) -> bool:
+    return name in NETWORKS
+
+
+def network_class(name: str) -> Any:
+    """The class (or partial) behind a registered network name."""
+    if name not in NETWORKS:
+        raise KeyError(f"unknown network {name!r} (networks: {', '.join(NETWORKS)})")
+    return _network_registry()[name]
+
+
+def sensor_overrides(name: str) -> dict[str, Any]:
+    """Scenario overrides a policy needs (e.g. obstacle circles for DS-RNN)."""
+    if name in NETWORKS:
+        cls = network_class(name)
+        cls = getattr(cls, "func", cls)
+        return dict(cls.sensor_overrides)
+    return {}
+
+
+def make(name: str, env: Any = None, **overrides: Any):
+    """Build the registered policy ``name``.
+
+    Networks: ``make("height", scenario="train", hidden_size=128, ...)``; passing a
+    :class:`BatchedNavEnv` as ``env`` takes the scenario from it. Planners:
+    ``make("goal_seeker", env)``.
+    """
+    if name in NETWORKS:
+        if env is not None and "scenario" not in overrides:
+            overrides["scenario"] = env.cfg
+        return network_class(name)(**overrides)
+    if name in PLANNERS:
+        if env is None:
+            raise ValueError(f"planner {name!r} needs the env it will drive: make({name!r}, env)")
+        return PLANNERS[name](env, **overrides)
+    raise KeyError(f"unknown policy {name!r} (registered: {', '.join(names())})")

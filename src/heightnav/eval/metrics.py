@@ -1,0 +1,62 @@
+"""Episode metrics: one module for evaluation tables and training logs.
+
+Input: the episode records of :meth:`BatchedNavEnv.episode_record` (one dict per
+finished episode). Rates come with Wilson 95% intervals; navigation time and path
+length are means over successful episodes (the paper's convention) with standard errors.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+OUTCOME_RATES = {
+    "success_rate": ("success",),
+    "collision_rate": ("collision_human", "collision_obstacle", "collision_wall"),
+    "human_collision_rate": ("collision_human",),
+    "obstacle_collision_rate": ("collision_obstacle",),
+    "wall_collision_rate": ("collision_wall",),
+    "timeout_rate": ("timeout",),
+}
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95% by default)."""
+    if n <= 0:
+        return (float("nan"), float("nan"))
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def mean_and_sem(values: list[float]) -> tuple[float, float]:
+    """Mean and its standard error (NaN for empty input, 0 error for one value)."""
+    n = len(values)
+    if n == 0:
+        return (float("nan"), float("nan"))
+    mean = sum(values) / n
+    if n == 1:
+        return (mean, 0.0)
+    var = sum((v - mean) ** 2 for v in values) / (n - 1)
+    return (mean, math.sqrt(var / n))
+
+
+def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """Aggregate episode records into the benchmark metrics."""
+    records = list(records)
+    n = len(records)
+    out: dict[str, Any] = {"episodes": n}
+    for key, outcomes in OUTCOME_RATES.items():
+        k = sum(1 for r in records if r["outcome"] in outcomes)
+        out[key] = k / n if n else float("nan")
+        out[key + "_ci95"] = wilson_interval(k, n)
+    ok = [r for r in records if r["outcome"] == "success"]
+    for key in ("nav_time", "path_length"):
+        mean, sem = mean_and_sem([float(r[key]) for r in ok])
+        out[key], out[key + "_sem"] = mean, sem
+    mean, sem = mean_and_sem([float(r["return"]) for r in records])
+    out["mean_return"], out["mean_return_sem"] = mean, sem
+    return out

@@ -1,0 +1,250 @@
+"""The recurrent actor-critic interface every learned heightnav network implements.
+
+A network is split in two so that training is fast:
+
+* ``encode(obs) -> features`` is per time step and has no memory. During PPO updates it
+  runs on all T x B samples of a rollout in one batch (the expensive part: attention,
+  CNNs).
+* a GRU core carries the memory; only its small hidden-to-hidden product runs in a
+  Python loop over time. ``episode_start`` zeroes the hidden state *before* the step of
+  the new episode is consumed.
+
+Actor and critic heads are MLPs on the GRU output. Observations are dicts of tensors
+with the keys and shapes of :func:`heightnav.sim.env.observation_shapes`; a network
+lists the keys it reads in ``obs_keys`` and the sensor settings it needs in
+``sensor_overrides``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+from torch.distributions import Categorical
+
+from ..config import ScenarioConfig, load_scenario
+
+N_ACTIONS = 9
+
+
+class PolicyOutput(NamedTuple):
+    logits: Tensor
+    """(..., 9) unnormalized action log-probabilities."""
+    value: Tensor
+    """(...) state value."""
+    state: Tensor
+    """(B, hidden) recurrent state after the step (or the sequence)."""
+
+
+def init_linear(layer: nn.Module, gain: float = math.sqrt(2.0)) -> nn.Module:
+    """Orthogonal weights and zero bias, as in common PPO practice."""
+    if isinstance(layer, (nn.Linear, nn.Conv1d, nn.Conv2d)):
+        nn.init.orthogonal_(layer.weight, gain)
+        if layer.bias is not None:
+            nn.init.zeros_(layer.bias)
+    return layer
+
+
+def mlp(sizes: list[int], activation: type[nn.Module] = nn.ReLU,
+        last_activation: bool = True) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(init_linear(nn.Linear(sizes[i], sizes[i + 1])))
+        if i < len(sizes) - 2 or last_activation:
+            layers.append(activation())
+    return nn.Sequential(*layers)
+
+
+def masked_softmax(scores: Tensor, mask: Tensor) -> Tensor:
+    """Softmax over the last axis restricted to ``mask``; rows with nothing visible get
+    all-zero weights (not NaN, not uniform over padding).
+
+    Masked entries get exactly zero weight (exp underflows), so padded values can never
+    reach the output, whatever they hold (as long as they are finite).
+    """
+    filled = scores.masked_fill(~mask, -1e9)
+    return torch.softmax(filled, dim=-1) * mask.to(scores.dtype)
+
+
+class MaskedMultiHeadAttention(nn.Module):
+    """Multi-head scaled dot-product attention with a key padding mask.
+
+    Scores are divided by sqrt(head size) only: nothing depends on the padded set size.
+    ``forward`` returns the attended values and the head-averaged weights.
+    """
+
+    def __init__(self, query_dim: int, key_dim: int, dim: int, heads: int,
+                 out_proj: bool = True) -> None:
+        """``out_proj=False`` drops the output projection: when a Linear follows the
+        attention anyway, the two compose to one linear map (the projection is redundant)."""
+        super().__init__()
+        if dim % heads:
+            raise ValueError(f"attention dim={dim} not divisible by heads={heads}")
+        self.heads = heads
+        self.dim = dim
+        self.q = init_linear(nn.Linear(query_dim, dim), 1.0)
+        self.k = init_linear(nn.Linear(key_dim, dim), 1.0)
+        self.v = init_linear(nn.Linear(key_dim, dim), 1.0)
+        self.out = init_linear(nn.Linear(dim, dim), 1.0) if out_proj else nn.Identity()
+
+    def forward(self, query: Tensor, key: Tensor, key_mask: Tensor) -> tuple[Tensor, Tensor]:
+        # query (N, Lq, Dq), key (N, Lk, Dk), key_mask (N, Lk) bool
+        n, lq, _ = query.shape
+        lk = key.shape[1]
+        h, dh = self.heads, self.dim // self.heads
+        q = self.q(query).view(n, lq, h, dh).transpose(1, 2)
+        k = self.k(key).view(n, lk, h, dh).transpose(1, 2)
+        v = self.v(key).view(n, lk, h, dh).transpose(1, 2)
+        scores = q @ k.transpose(-1, -2) / math.sqrt(dh)
+        weights = masked_softmax(scores, key_mask[:, None, None, :])
+        out = (weights @ v).transpose(1, 2).reshape(n, lq, self.dim)
+        return self.out(out), weights.mean(dim=1)
+
+
+def robot_frame(robot: Tensor, humans: Tensor | None) -> tuple[Tensor, Tensor | None]:
+    """Egocentric features: rotate the goal offset and the humans into the robot frame.
+
+    robot (N, 7) = [px, py, gx, gy, theta, v, w] ->
+    (N, 7) = [goal_x, goal_y, goal_dist, v, w, cos theta, sin theta] with the goal in the
+    robot frame (x forward, y left); humans (N, M, 4) world-frame relative position and
+    velocity -> the same quantities in the robot frame.
+    """
+    px, py, gx, gy, theta, v, w = robot.unbind(-1)
+    c, s = torch.cos(theta), torch.sin(theta)
+    dx, dy = gx - px, gy - py
+    goal_x = c * dx + s * dy
+    goal_y = -s * dx + c * dy
+    dist = torch.sqrt(dx * dx + dy * dy)
+    feats = torch.stack([goal_x, goal_y, dist, v, w, c, s], dim=-1)
+    if humans is None:
+        return feats, None
+    c2, s2 = c[:, None], s[:, None]
+    hx, hy, hvx, hvy = humans.unbind(-1)
+    rel = torch.stack([c2 * hx + s2 * hy, -s2 * hx + c2 * hy,
+                       c2 * hvx + s2 * hvy, -s2 * hvx + c2 * hvy], dim=-1)
+    return feats, rel
+
+
+def conv1d_stack(num_rays: int, channels: tuple[int, ...] = (16, 32, 32, 32),
+                 kernels: tuple[int, ...] = (10, 5, 5, 5), strides: tuple[int, ...] = (2, 2, 2, 2),
+                 in_channels: int = 1) -> tuple[nn.Sequential, int]:
+    """The reference point-cloud CNN; returns it and its flattened output size."""
+    layers: list[nn.Module] = []
+    length, c_in = num_rays, in_channels
+    for c_out, k, s in zip(channels, kernels, strides):
+        if length < k:
+            raise ValueError(f"num_rays={num_rays} too small for the point-cloud CNN")
+        layers += [init_linear(nn.Conv1d(c_in, c_out, k, s)), nn.ReLU()]
+        length = (length - k) // s + 1
+        c_in = c_out
+    layers.append(nn.Flatten())
+    return nn.Sequential(*layers), c_in * length
+
+
+class RecurrentActorCritic(nn.Module):
+    """Base class: subclasses define ``encode`` and set ``feature_size`` before calling
+    :meth:`_build_core`."""
+
+    obs_keys: tuple[str, ...] = ()
+    sensor_overrides: dict[str, Any] = {}
+
+    def __init__(self, scenario: str | ScenarioConfig = "train", hidden_size: int = 128,
+                 head_sizes: tuple[int, ...] = (256, 256)) -> None:
+        super().__init__()
+        cfg = load_scenario(scenario) if not isinstance(scenario, ScenarioConfig) else scenario
+        self.cfg = cfg
+        self.hidden_size = int(hidden_size)
+        self.head_sizes = tuple(int(h) for h in head_sizes)
+        self.last_attention: dict[str, Tensor] = {}
+
+    def _build_core(self, feature_size: int) -> None:
+        hs = self.hidden_size
+        # GRU written out so the input projection runs once for all T x B samples
+        self.gru_input = nn.Linear(feature_size, 3 * hs)
+        self.gru_hidden = nn.Linear(hs, 3 * hs)
+        for lin in (self.gru_input, self.gru_hidden):
+            for i in range(3):
+                nn.init.orthogonal_(lin.weight.data[i * hs:(i + 1) * hs])
+            nn.init.zeros_(lin.bias)
+        self.actor = mlp([hs, *self.head_sizes], nn.Tanh)
+        self.actor_out = init_linear(nn.Linear(self.head_sizes[-1], N_ACTIONS), 0.01)
+        self.critic = mlp([hs, *self.head_sizes], nn.Tanh)
+        self.critic_out = init_linear(nn.Linear(self.head_sizes[-1], 1), 1.0)
+
+    # -- to be defined by subclasses ---------------------------------------------------
+    def encode(self, obs: dict[str, Tensor]) -> Tensor:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # -- shared machinery --------------------------------------------------------------
+    def initial_state(self, batch: int, device: torch.device | str | None = None) -> Tensor:
+        return torch.zeros(batch, self.hidden_size, device=device)
+
+    def _gru_step(self, x_proj: Tensor, h: Tensor) -> Tensor:
+        gh = self.gru_hidden(h)
+        xr, xz, xn = x_proj.chunk(3, dim=-1)
+        hr, hz, hn = gh.chunk(3, dim=-1)
+        r = torch.sigmoid(xr + hr)
+        z = torch.sigmoid(xz + hz)
+        n = torch.tanh(xn + r * hn)
+        return (1.0 - z) * n + z * h
+
+    def _heads(self, out: Tensor) -> tuple[Tensor, Tensor]:
+        logits = self.actor_out(self.actor(out))
+        value = self.critic_out(self.critic(out)).squeeze(-1)
+        return logits, value
+
+    def forward(self, obs: dict[str, Tensor], state: Tensor, episode_start: Tensor) -> PolicyOutput:
+        """One step for B envs: obs (B, ...), state (B, H), episode_start (B,) bool."""
+        x = self.gru_input(self.encode(obs))
+        keep = (~episode_start.bool()).to(x.dtype)[:, None]
+        h = self._gru_step(x, state.to(x.dtype) * keep)
+        logits, value = self._heads(h)
+        return PolicyOutput(logits, value, h)
+
+    def forward_sequence(self, obs: dict[str, Tensor], state: Tensor,
+                         episode_starts: Tensor) -> PolicyOutput:
+        """T steps for B envs: obs (T, B, ...), state (B, H) before step 0,
+        episode_starts (T, B). Returns logits (T, B, 9), values (T, B), final state."""
+        t_len, batch = episode_starts.shape
+        flat = {k: v.reshape(t_len * batch, *v.shape[2:]) for k, v in obs.items()}
+        x = self.gru_input(self.encode(flat)).view(t_len, batch, -1)
+        keep = (~episode_starts.bool()).to(x.dtype)[..., None]
+        h = state.to(x.dtype)
+        outs = []
+        for t in range(t_len):
+            h = self._gru_step(x[t], h * keep[t])
+            outs.append(h)
+        out = torch.stack(outs)
+        logits, value = self._heads(out)
+        return PolicyOutput(logits, value, h)
+
+    @torch.no_grad()
+    def act(self, obs: dict[str, Tensor], state: Tensor, episode_start: Tensor,
+            deterministic: bool = False) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """Actions (B,), their log-probabilities, values and the new state."""
+        out = self.forward(obs, state, episode_start)
+        logits = out.logits.float()
+        dist = Categorical(logits=logits)
+        actions = logits.argmax(-1) if deterministic else dist.sample()
+        return actions, dist.log_prob(actions), out.value.float(), out.state
+
+    @property
+    def param_dtype(self) -> torch.dtype:
+        """Dtype of the weights (float32, or bfloat16 after ``.to(torch.bfloat16)``)."""
+        return self.actor_out.weight.dtype
+
+    def num_parameters(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+
+def obs_to_tensors(obs: dict[str, np.ndarray], keys: tuple[str, ...],
+                   device: torch.device | str | None = None) -> dict[str, Tensor]:
+    """The network's observation keys as tensors (no copy on CPU)."""
+    missing = [k for k in keys if k not in obs]
+    if missing:
+        raise KeyError(f"observation lacks {missing}: enable the matching sensors "
+                       "(see the policy's sensor_overrides)")
+    return {k: torch.as_tensor(obs[k], device=device) for k in keys}

@@ -1,0 +1,130 @@
+"""HEIGHT (paper Sec. IV-B) and its attention ablations, one module.
+
+Data flow per step (sizes are the reference's, see shared/reference/NOTES.md):
+
+    robot state (7) --Linear 64, ReLU--> robot embedding --Linear 32, ReLU--> v_R
+    humans (M, 4)   --Linear 128, ReLU--> HH self-attention (8 heads, key padding mask)
+                    --Linear 64, ReLU--> human features
+    RH attention: key = Linear(robot embedding), query/value = Linear(human features),
+                  one head, d = 128, masked softmax over humans --Linear 32, ReLU--> v_RH
+    point cloud (R) --1D-CNN (16 k10 s2, 3 x 32 k5 s2), Linear 64, ReLU--> v_O
+    [v_RH, v_R, v_O] (128) --GRU 128--> actor / critic MLPs (256, 256, tanh)
+
+Ablations (paper Sec. V-C): ``hh_attention=False`` drops the HH self-attention (the
+human embedding MLP stays); ``rh_attention=False`` replaces the RH attention by a masked
+mean over the humans. Both off is "no attn". Scores are scaled by sqrt(d) only.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import Tensor, nn
+
+from ..config import ScenarioConfig
+from .base import (
+    MaskedMultiHeadAttention,
+    RecurrentActorCritic,
+    conv1d_stack,
+    init_linear,
+    masked_softmax,
+    mlp,
+    robot_frame,
+)
+
+
+def masked_mean(x: Tensor, mask: Tensor) -> Tensor:
+    """Mean of x (N, M, D) over visible rows; zeros when none is visible."""
+    m = mask.to(x.dtype)[..., None]
+    return (x * m).sum(1) / m.sum(1).clamp(min=1.0)
+
+
+class HeightNet(RecurrentActorCritic):
+    obs_keys = ("robot", "point_cloud", "humans", "human_mask")
+
+    def __init__(
+        self,
+        scenario: str | ScenarioConfig = "train",
+        hh_attention: bool = True,
+        rh_attention: bool = True,
+        egocentric: bool = True,
+        robot_embed_size: int = 64,
+        robot_out_size: int = 32,
+        human_embed_size: int = 128,
+        hh_heads: int = 8,
+        human_out_size: int = 64,
+        rh_size: int = 128,
+        rh_out_size: int = 32,
+        obstacle_out_size: int = 64,
+        point_cloud_scale: float = 5.0,
+        attention_out_proj: bool = True,
+        hidden_size: int = 128,
+        head_sizes: tuple[int, ...] = (256, 256),
+    ) -> None:
+        """
+        Args:
+            hh_attention: human-human self-attention (off: ablation "RH").
+            rh_attention: robot-human attention (off: ablation "HH"; both off: "no attn").
+            egocentric: express the goal and the humans in the robot frame (x forward);
+                False feeds the raw world-frame observation as the reference does.
+            point_cloud_scale: ray distances are divided by this (m) before the CNN.
+            attention_out_proj: keep the HH attention's output projection (reference);
+                it is redundant (a Linear follows) and False saves its cost.
+            The size arguments default to the reference network's.
+        """
+        super().__init__(scenario, hidden_size, head_sizes)
+        self.hh_attention = hh_attention
+        self.rh_attention = rh_attention
+        self.egocentric = egocentric
+        self.point_cloud_scale = float(point_cloud_scale)
+        self.robot_embed = mlp([7, robot_embed_size])
+        self.robot_out = mlp([robot_embed_size, robot_out_size])
+        self.human_embed = mlp([4, human_embed_size])
+        if hh_attention:
+            self.hh = MaskedMultiHeadAttention(human_embed_size, human_embed_size,
+                                               human_embed_size, hh_heads,
+                                               out_proj=attention_out_proj)
+        self.human_out = mlp([human_embed_size, human_out_size])
+        if rh_attention:
+            self.rh_key = init_linear(nn.Linear(robot_embed_size, rh_size), 1.0)
+            self.rh_query = init_linear(nn.Linear(human_out_size, rh_size), 1.0)
+            self.rh_value = init_linear(nn.Linear(human_out_size, rh_size), 1.0)
+            self.rh_out = mlp([rh_size, rh_out_size])
+        else:
+            self.rh_out = mlp([human_out_size, rh_out_size])
+        self.rh_size = rh_size
+        self.cnn, flat = conv1d_stack(self.cfg.sensors.num_rays)
+        self.obstacle_out = mlp([flat, obstacle_out_size])
+        self._build_core(robot_out_size + rh_out_size + obstacle_out_size)
+
+    def encode(self, obs: dict[str, Tensor]) -> Tensor:
+        mask = obs["human_mask"].bool()
+        robot, humans = obs["robot"].float(), obs["humans"].float()
+        if self.egocentric:
+            robot, humans = robot_frame(robot, humans)
+        dtype = self.param_dtype
+        robot, humans = robot.to(dtype), humans.to(dtype)
+        robot_emb = self.robot_embed(robot)
+        v_r = self.robot_out(robot_emb)
+
+        h = self.human_embed(humans)
+        attn: dict[str, Tensor] = {}
+        if self.hh_attention:
+            h, w_hh = self.hh(h, h, mask)
+            attn["hh"] = w_hh.detach()
+        h = self.human_out(h)
+        if self.rh_attention:
+            key = self.rh_key(robot_emb)[:, None, :]
+            scores = (self.rh_query(h) * key).sum(-1) / math.sqrt(self.rh_size)
+            w_rh = masked_softmax(scores, mask)
+            attn["rh"] = w_rh.detach()
+            v_h = (w_rh[..., None] * self.rh_value(h)).sum(1)
+        else:
+            v_h = masked_mean(h, mask)
+        v_rh = self.rh_out(v_h)
+
+        pc = obs["point_cloud"].to(dtype) / self.point_cloud_scale
+        v_o = self.obstacle_out(self.cnn(pc[:, None, :]))
+        self.last_attention = attn
+        return torch.cat([v_rh, v_r, v_o], dim=-1)

@@ -1,0 +1,209 @@
+"""Networks: masks and padding, permutation invariance, recurrence, gradients, dtypes."""
+
+import numpy as np
+import pytest
+import torch
+
+from heightnav.bench import policy_inputs
+from heightnav.policies import NETWORKS, make, sensor_overrides
+from heightnav.policies.base import masked_softmax
+from heightnav.sim.env import BatchedNavEnv
+
+HUMAN_SET = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn")
+
+
+def _net(name, **kw):
+    torch.manual_seed(0)
+    return make(name, scenario="train", **kw).eval()
+
+
+_OBS_CACHE: dict = {}
+
+
+def _obs(net, batch=8, seed=3):
+    # one simulator reset per (batch, seed), shared by every network
+    if (batch, seed) not in _OBS_CACHE:
+        everything = make("height", scenario="train")
+        everything.obs_keys = (*everything.obs_keys, "lidar", "human_grid", "obstacle_circles",
+                               "obstacle_circle_mask", "waypoints", "subgoal")
+        _OBS_CACHE[batch, seed] = policy_inputs(everything, "train", batch, seed)
+    return {k: _OBS_CACHE[batch, seed][k].clone() for k in net.obs_keys}
+
+
+def _step(net, obs, state=None):
+    batch = next(iter(obs.values())).shape[0]
+    state = net.initial_state(batch) if state is None else state
+    with torch.no_grad():
+        return net(obs, state, torch.zeros(batch, dtype=torch.bool))
+
+
+def _with_humans(obs, visible, rng):
+    """Obs with exactly ``visible`` random visible humans in the first slots, and random
+    garbage in the padded ones."""
+    obs = {k: v.clone() for k, v in obs.items()}
+    b, m, _ = obs["humans"].shape
+    obs["humans"] = torch.from_numpy(rng.normal(0, 3, (b, m, 4)).astype(np.float32))
+    mask = torch.zeros(b, m, dtype=torch.bool)
+    mask[:, :visible] = True
+    obs["human_mask"] = mask
+    return obs
+
+
+def test_registry_lists_every_network_and_rejects_unknown_names():
+    for name in NETWORKS:
+        assert _net(name).num_parameters() > 0
+    with pytest.raises(KeyError, match="unknown policy"):
+        make("no_such_policy")
+    assert sensor_overrides("dsrnn") == {"sensors.obstacle_circles": True}
+
+
+@pytest.mark.parametrize("name", HUMAN_SET)
+def test_padded_slots_never_reach_the_output(name):
+    net = _net(name)
+    rng = np.random.default_rng(0)
+    obs = _with_humans(_obs(net), 4, rng)
+    ref = _step(net, obs)
+    changed = {k: v.clone() for k, v in obs.items()}
+    changed["humans"][:, 4:] = torch.from_numpy(
+        rng.normal(0, 50, changed["humans"][:, 4:].shape).astype(np.float32))
+    perm = torch.tensor([0, 1, 2, 3, 8, 6, 5, 7, 4])
+    changed["humans"] = changed["humans"][:, perm]
+    out = _step(net, changed)
+    torch.testing.assert_close(out.logits, ref.logits, rtol=0, atol=0)
+    torch.testing.assert_close(out.value, ref.value, rtol=0, atol=0)
+    torch.testing.assert_close(out.state, ref.state, rtol=0, atol=0)
+
+
+def test_padded_obstacle_circles_never_reach_dsrnn_output():
+    net = _net("dsrnn")
+    obs = _obs(net)
+    ref = _step(net, obs)
+    changed = {k: v.clone() for k, v in obs.items()}
+    pad = ~changed["obstacle_circle_mask"]
+    assert pad.any()
+    changed["obstacle_circles"][pad] = 123.0
+    torch.testing.assert_close(_step(net, changed).logits, ref.logits, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("name", HUMAN_SET)
+def test_reordering_visible_humans_leaves_the_output_unchanged(name):
+    net = _net(name)
+    rng = np.random.default_rng(1)
+    obs = _with_humans(_obs(net), 6, rng)
+    ref = _step(net, obs)
+    perm = torch.tensor([5, 3, 0, 4, 1, 2, 6, 7, 8])
+    shuffled = dict(obs)
+    shuffled["humans"] = obs["humans"][:, perm]
+    out = _step(net, shuffled)
+    torch.testing.assert_close(out.logits, ref.logits, rtol=1e-5, atol=1e-5)
+    torch.testing.assert_close(out.value, ref.value, rtol=1e-5, atol=1e-5)
+
+
+def test_visible_humans_do_change_the_output():
+    # the invariances above are not vacuous: moving a visible human matters
+    net = _net("height")
+    rng = np.random.default_rng(2)
+    obs = _with_humans(_obs(net), 3, rng)
+    ref = _step(net, obs)
+    moved = {k: v.clone() for k, v in obs.items()}
+    moved["humans"][:, 0, :2] += 1.0
+    assert not torch.allclose(_step(net, moved).logits, ref.logits)
+
+
+@pytest.mark.parametrize("name", HUMAN_SET)
+@pytest.mark.parametrize("visible", [0, 1, 9])
+@pytest.mark.parametrize("batch", [1, 256])
+def test_shapes_and_finiteness_for_any_number_of_humans(name, visible, batch):
+    net = _net(name)
+    obs = _with_humans(_obs(net, batch), visible, np.random.default_rng(visible))
+    out = _step(net, obs)
+    assert out.logits.shape == (batch, 9)
+    assert out.value.shape == (batch,)
+    assert out.state.shape == (batch, net.hidden_size)
+    assert torch.isfinite(out.logits).all() and torch.isfinite(out.value).all()
+
+
+def test_attention_weights_are_exposed_and_respect_the_mask():
+    net = _net("height")
+    obs = _with_humans(_obs(net), 3, np.random.default_rng(4))
+    _step(net, obs)
+    rh, hh = net.last_attention["rh"], net.last_attention["hh"]
+    assert rh.shape == (8, 9) and hh.shape == (8, 9, 9)
+    torch.testing.assert_close(rh.sum(-1), torch.ones(8))
+    assert (rh[:, 3:] == 0).all() and (hh[:, :, 3:] == 0).all()
+
+
+def test_masked_softmax_with_nothing_visible_is_zero_not_nan():
+    w = masked_softmax(torch.randn(2, 5), torch.zeros(2, 5, dtype=torch.bool))
+    assert torch.equal(w, torch.zeros(2, 5))
+
+
+@pytest.mark.parametrize("name", NETWORKS)
+def test_episode_start_resets_the_recurrent_state(name):
+    net = _net(name)
+    obs = _obs(net, 4)
+    fresh = _step(net, obs)
+    old = torch.randn(4, net.hidden_size)
+    with torch.no_grad():
+        reset = net(obs, old, torch.ones(4, dtype=torch.bool))
+        kept = net(obs, old, torch.zeros(4, dtype=torch.bool))
+    torch.testing.assert_close(reset.logits, fresh.logits)
+    torch.testing.assert_close(reset.state, fresh.state)
+    assert not torch.allclose(kept.state, fresh.state)
+
+
+@pytest.mark.parametrize("name", ["height", "homogat", "dsrnn"])
+def test_sequence_forward_equals_stepping(name):
+    net = _net(name)
+    overrides = sensor_overrides(name)
+    env = BatchedNavEnv("train", 3, overrides=overrides)
+    obs, _ = env.reset(seed=11)
+    rng = np.random.default_rng(0)
+    steps, starts = [], []
+    start = np.array([True, False, True])
+    for _ in range(6):
+        steps.append({k: torch.from_numpy(obs[k].copy()) for k in net.obs_keys})
+        starts.append(torch.from_numpy(start.copy()))
+        obs, _, term, trunc, _ = env.step(rng.integers(0, 9, 3))
+        start = term | trunc
+        start[1] = len(steps) == 3  # force an episode start mid-sequence
+    seq = {k: torch.stack([s[k] for s in steps]) for k in net.obs_keys}
+    starts = torch.stack(starts)
+    h0 = torch.randn(3, net.hidden_size)
+    with torch.no_grad():
+        out = net.forward_sequence(seq, h0, starts)
+        h = h0
+        for t in range(6):
+            step = net(steps[t], h, starts[t])
+            h = step.state
+            torch.testing.assert_close(out.logits[t], step.logits, rtol=1e-5, atol=1e-5)
+    torch.testing.assert_close(out.state, h, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("name", NETWORKS)
+def test_gradients_reach_every_parameter(name):
+    torch.manual_seed(0)
+    net = make(name, scenario="train")
+    obs = _with_humans(_obs(net, 6), 5, np.random.default_rng(5)) if "humans" in net.obs_keys \
+        else _obs(net, 6)
+    seq = {k: v[None].expand(2, *v.shape) for k, v in obs.items()}
+    out = net.forward_sequence(seq, torch.randn(6, net.hidden_size),
+                               torch.zeros(2, 6, dtype=torch.bool))
+    (out.logits.square().sum() + out.value.square().sum()).backward()
+    missing = [n for n, p in net.named_parameters() if p.grad is None or not p.grad.any()]
+    assert not missing
+
+
+@pytest.mark.parametrize("name", NETWORKS)
+def test_bfloat16_autocast_and_bfloat16_weights(name):
+    net = _net(name)
+    obs = _obs(net, 4)
+    ref = _step(net, obs)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        auto = _step(net, obs)
+    assert torch.isfinite(auto.logits).all()
+    torch.testing.assert_close(auto.logits.float(), ref.logits, rtol=0.1, atol=0.05)
+    net_bf16 = _net(name).to(torch.bfloat16)
+    out = _step(net_bf16, obs, net_bf16.initial_state(4).to(torch.bfloat16))
+    assert out.logits.dtype == torch.bfloat16 and torch.isfinite(out.logits.float()).all()
+    torch.testing.assert_close(out.logits.float(), ref.logits, rtol=0.1, atol=0.05)

@@ -1,0 +1,158 @@
+"""Recurrent PPO: GAE, learning a tiny task, checkpoints, resume, signals, divergence."""
+
+import csv
+import os
+import signal
+import threading
+
+import numpy as np
+import pytest
+import torch
+
+from heightnav.config import ConfigError, load_train_config
+from heightnav.rl.checkpoint import CheckpointError, load_checkpoint, load_policy
+from heightnav.rl.ppo import Trainer, TrainingDiverged
+from heightnav.rl.storage import compute_gae
+
+# no humans, at most one obstacle, short episodes in a small arena
+TINY = ["world.arena_size=6", "world.max_steps=120", "humans.count_min=0",
+        "humans.count_max=0", "humans.static_max=0", "humans.circle_radius=2",
+        "sensors.max_humans=1", "obstacles.count_min=0", "obstacles.count_max=1",
+        "robot.goal_dist_min=1.5", "robot.goal_dist_max=2.5"]
+SMALL_NET = {"human_embed_size": 32, "hh_heads": 2, "head_sizes": [64, 64]}
+
+
+def _tiny_config(**kw):
+    data = {"scenario_overrides": TINY, "num_envs": 32, "rollout_steps": 32, "eval_every": 0,
+            "stats_window": 100, "policy_kwargs": SMALL_NET, "checkpoint_every": 1000,
+            "ppo": {"learning_rate": 1e-3, "epochs": 4, "num_minibatches": 4,
+                    "normalize_rewards": True}}
+    data.update(kw)
+    return load_train_config(data)
+
+
+def _gae_reference(rewards, values, dones, last_value, gamma, lam):
+    t_len, batch = rewards.shape
+    adv = np.zeros((t_len, batch))
+    for b in range(batch):
+        running = 0.0
+        for t in reversed(range(t_len)):
+            nxt = last_value[b] if t == t_len - 1 else values[t + 1, b]
+            if dones[t, b]:
+                running = rewards[t, b] - values[t, b]
+            else:
+                running = (rewards[t, b] + gamma * nxt - values[t, b]
+                           + gamma * lam * running)
+            adv[t, b] = running
+    return adv
+
+
+def test_gae_matches_a_plain_python_reference():
+    rng = np.random.default_rng(0)
+    t_len, batch = 17, 5
+    rewards, values = rng.normal(size=(t_len, batch)), rng.normal(size=(t_len, batch))
+    dones = rng.random((t_len, batch)) < 0.2
+    last = rng.normal(size=batch)
+    adv, ret = compute_gae(torch.tensor(rewards), torch.tensor(values), torch.tensor(dones),
+                           torch.tensor(last), 0.97, 0.9)
+    expected = _gae_reference(rewards, values, dones, last, 0.97, 0.9)
+    np.testing.assert_allclose(adv.numpy(), expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ret.numpy(), expected + values, rtol=1e-12, atol=1e-12)
+
+
+def test_bad_training_config_names_the_field():
+    with pytest.raises(ConfigError, match="ppo.num_minibatches"):
+        load_train_config({"num_envs": 10, "ppo": {"num_minibatches": 3}})
+    with pytest.raises(ConfigError, match="policy"):
+        load_train_config({"policy": "goal_seeker"})
+    with pytest.raises(ConfigError, match="unknown key"):
+        load_train_config({"ppo": {"learning_rat": 1e-3}})
+
+
+def test_ppo_learns_the_tiny_task(tmp_path):
+    torch.set_num_threads(2)
+    trainer = Trainer(_tiny_config(total_steps=96 * 1024, seed=1), tmp_path / "run",
+                      progress=False)
+    trainer.train()
+    result = trainer.evaluate(100)
+    assert result["success_rate"] >= 0.9, result
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    assert len(rows) == trainer.num_updates
+    assert float(rows[-1]["ep_reward_mean"]) > float(rows[0]["ep_reward_mean"])
+
+
+def test_resume_continues_schedule_and_counters(tmp_path):
+    out = tmp_path / "run"
+    cfg = _tiny_config(total_steps=6 * 128, rollout_steps=8, num_envs=16,
+                       ppo={"learning_rate": 1e-3, "num_minibatches": 2, "epochs": 1})
+    first = Trainer(cfg, out, progress=False)
+    first.train(max_updates=3)  # stop early, as an interrupted run would
+    ckpt = load_checkpoint(out)
+    assert ckpt["counters"]["update"] == 3
+    with pytest.raises(FileExistsError):
+        Trainer(cfg, out, progress=False)
+    second = Trainer(cfg, out, resume=True, progress=False)
+    assert second.update == 3 and second.global_step == 3 * 128
+    assert second.num_updates == 6
+    torch.testing.assert_close(second.net.state_dict()["actor_out.weight"],
+                               first.net.state_dict()["actor_out.weight"])
+    second.train()
+    rows = list(csv.DictReader(open(out / "progress.csv")))
+    assert [int(r["update"]) for r in rows] == [1, 2, 3, 4, 5, 6]
+    assert [int(r["timesteps"]) for r in rows] == [128 * k for k in range(1, 7)]
+    lrs = [float(r["learning_rate"]) for r in rows]
+    np.testing.assert_allclose(lrs, [1e-3 * (1 - k / 6) for k in range(6)])
+    assert load_checkpoint(out)["counters"]["update"] == 6
+    assert len(list((out / "checkpoints").glob("update_*.pt"))) <= cfg.keep_checkpoints
+    net, scenario = load_policy(out)
+    assert scenario.world.arena_size == 6 and net.hidden_size == 128
+
+
+def test_bad_checkpoints_give_clear_errors(tmp_path):
+    out = tmp_path / "run"
+    cfg = _tiny_config(total_steps=128, rollout_steps=8, num_envs=16,
+                       ppo={"num_minibatches": 2, "epochs": 1})
+    Trainer(cfg, out, progress=False).train()
+    good = (out / "checkpoints" / "latest.pt").read_bytes()
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(good[: len(good) // 2])
+    with pytest.raises(CheckpointError, match="cannot be read"):
+        load_checkpoint(truncated)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"state_dict": {}}, foreign)
+    with pytest.raises(CheckpointError, match="not a heightnav checkpoint"):
+        load_checkpoint(foreign)
+    with pytest.raises(CheckpointError, match="no such file"):
+        load_checkpoint(tmp_path / "missing.pt")
+
+
+def test_sigterm_stops_with_a_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    cfg = _tiny_config(total_steps=10_000_000, rollout_steps=8, num_envs=16,
+                       ppo={"num_minibatches": 2, "epochs": 1})
+    trainer = Trainer(cfg, out, progress=False)
+    timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGTERM))
+    timer.start()
+    result = trainer.train()
+    timer.join()
+    assert result["stopped_by_signal"] == signal.SIGTERM
+    assert 0 < result["update"] < trainer.num_updates
+    assert load_checkpoint(out)["counters"]["update"] == result["update"]
+
+
+def test_non_finite_loss_stops_and_keeps_the_last_good_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    cfg = _tiny_config(total_steps=4 * 128, rollout_steps=8, num_envs=16,
+                       ppo={"num_minibatches": 2, "epochs": 1})
+    trainer = Trainer(cfg, out, progress=False)
+    trainer.train(max_updates=2)
+    good = load_checkpoint(out)["model"]
+    resumed = Trainer(cfg, out, resume=True, progress=False)
+    with torch.no_grad():
+        resumed.net.critic_out.bias.fill_(float("nan"))
+    with pytest.raises(TrainingDiverged, match="non-finite loss"):
+        resumed.train()
+    kept = load_checkpoint(out)
+    assert kept["counters"]["update"] == 2
+    assert all(torch.isfinite(v).all() for v in kept["model"].values())
+    torch.testing.assert_close(kept["model"]["actor_out.weight"], good["actor_out.weight"])
