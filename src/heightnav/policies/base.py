@@ -134,7 +134,7 @@ def conv1d_stack(num_rays: int, channels: tuple[int, ...] = (16, 32, 32, 32),
     """The reference point-cloud CNN; returns it and its flattened output size."""
     layers: list[nn.Module] = []
     length, c_in = num_rays, in_channels
-    for c_out, k, s in zip(channels, kernels, strides):
+    for c_out, k, s in zip(channels, kernels, strides, strict=True):
         if length < k:
             raise ValueError(f"num_rays={num_rays} too small for the point-cloud CNN")
         layers += [init_linear(nn.Conv1d(c_in, c_out, k, s)), nn.ReLU()]

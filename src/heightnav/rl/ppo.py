@@ -375,7 +375,7 @@ class Trainer:
         for k in ("success_rate", "collision_rate", "human_collision_rate",
                   "obstacle_collision_rate", "wall_collision_rate", "timeout_rate"):
             row[k] = stats.get(k, float("nan"))
-        for name, value in zip(REWARD_TERMS, terms):
+        for name, value in zip(REWARD_TERMS, terms, strict=True):
             row[f"term_{name}"] = float(value)
         row.update(losses)
         row["rollout_s"], row["update_s"] = rollout_s, update_s
