@@ -60,6 +60,25 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from .eval.evaluate import evaluate, format_summary, write_results
+
+    results = evaluate(args.policy, args.scenario, args.episodes, args.seed_offset,
+                       num_envs=args.num_envs, progress=not args.no_progress)
+    write_results(results, args.json, args.csv)
+    print(format_summary(results))
+    return 0
+
+
+def _cmd_plot_curve(args: argparse.Namespace) -> int:
+    from .eval.plots import plot_learning_curve
+
+    run_csv = args.run if args.run.endswith(".csv") else f"{args.run}/progress.csv"
+    out = plot_learning_curve(run_csv, args.out, args.reference)
+    print(out)
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     if args.what == "policy":
         from .bench import bench_policy
@@ -123,6 +142,24 @@ def build_parser() -> argparse.ArgumentParser:
                    help="config overrides, e.g. ppo.learning_rate=1e-4 total_steps=1e6")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_train)
+
+    e = sub.add_parser("eval", help="evaluate a policy or checkpoint on held-out test seeds")
+    e.add_argument("--policy", required=True, help="registered policy name or checkpoint path")
+    e.add_argument("--scenario", default="train", help="scenario name, YAML path, or 'all'")
+    e.add_argument("--episodes", type=int, default=500)
+    e.add_argument("--seed-offset", type=int, default=0,
+                   help="test seeds are TEST_SEED_BASE + offset + k (never used in training)")
+    e.add_argument("--num-envs", type=int, default=50, help="episodes run in parallel")
+    e.add_argument("--json", default=None, help="write metrics + per-episode records")
+    e.add_argument("--csv", default=None, help="write per-episode records")
+    e.add_argument("--no-progress", action="store_true")
+    e.set_defaults(func=_cmd_eval)
+
+    c = sub.add_parser("plot-curve", help="plot a training run's learning curve")
+    c.add_argument("run", help="run folder or its progress.csv")
+    c.add_argument("--reference", default=None, help="reference curve CSV to draw alongside")
+    c.add_argument("--out", default="learning_curve.png")
+    c.set_defaults(func=_cmd_plot_curve)
 
     b = sub.add_parser("bench", help="benchmarks: 'sim' = simulator, 'policy' = networks")
     b.add_argument("what", choices=["sim", "policy"])

@@ -1,0 +1,105 @@
+"""``heightnav eval``: a policy or checkpoint on held-out test seeds, per scenario.
+
+Test seeds are ``TEST_SEED_BASE + seed_offset + k`` (k < episodes): disjoint from every
+training run's seeds and from the validation seeds used during training (see
+:mod:`heightnav.config`). Greedy actions for networks.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import TEST_SEED_BASE, load_scenario, scenario_names
+from ..policies import NETWORKS, PLANNERS, make, sensor_overrides
+from .metrics import summarize
+from .runner import run_episodes
+
+# scenarios of the paper's Table II
+TABLE_SCENARIOS = ("train", "less_crowded", "more_crowded", "less_constrained",
+                   "more_constrained")
+
+
+def _build(policy: str, scenario: str):
+    """(policy object, scenario config, label) for a registered name or a checkpoint."""
+    path = Path(policy)
+    if policy not in NETWORKS and policy not in PLANNERS:
+        if not path.exists():
+            raise FileNotFoundError(f"--policy {policy!r}: neither a registered policy "
+                                    f"({', '.join([*NETWORKS, *PLANNERS])}) nor a checkpoint")
+        from ..rl.checkpoint import load_checkpoint, load_policy
+
+        net, _ = load_policy(path)
+        name = load_checkpoint(path)["config"]["policy"]
+        cfg = load_scenario(scenario, [f"{k}={v}" for k, v in sensor_overrides(name).items()])
+        return net, cfg, f"{name}:{path}"
+    cfg = load_scenario(scenario, [f"{k}={v}" for k, v in sensor_overrides(policy).items()])
+    if policy in NETWORKS:
+        return make(policy, scenario=cfg).eval(), cfg, f"{policy} (untrained)"
+    from ..sim.env import BatchedNavEnv
+
+    return make(policy, BatchedNavEnv(cfg, 1)), cfg, policy
+
+
+def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 500,
+             seed_offset: int = 0, num_envs: int = 50, progress: bool = True
+             ) -> dict[str, Any]:
+    """Metrics per scenario plus per-episode records."""
+    if isinstance(scenarios, str):
+        scenarios = list(TABLE_SCENARIOS) if scenarios == "all" else [scenarios]
+    if episodes < 1:
+        raise ValueError(f"--episodes {episodes}: must be >= 1")
+    seeds = TEST_SEED_BASE + int(seed_offset) + np.arange(episodes)
+    results: dict[str, Any] = {"policy": policy, "episodes_per_scenario": episodes,
+                               "seed_offset": seed_offset, "scenarios": {}}
+    for name in scenarios:
+        if name not in scenario_names() and not Path(name).exists():
+            raise FileNotFoundError(f"scenario {name!r}: not shipped and no such file")
+        pol, cfg, label = _build(policy, name)
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=episodes, desc=f"{name}", unit="ep", leave=False)
+        tick = bar.update if bar is not None else None
+        records = run_episodes(pol, cfg, seeds, num_envs=num_envs,
+                               on_episode=(lambda _record, tick=tick: tick(1)) if tick else None)
+        if bar is not None:
+            bar.close()
+        summary = summarize(records)
+        summary["label"] = label
+        summary["records"] = records
+        results["scenarios"][name] = summary
+    return results
+
+
+def write_results(results: dict[str, Any], json_path: str | None, csv_path: str | None) -> None:
+    if json_path:
+        Path(json_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(json_path).write_text(json.dumps(results, indent=1, default=float))
+    if csv_path:
+        Path(csv_path).parent.mkdir(parents=True, exist_ok=True)
+        with open(csv_path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["scenario", "seed", "outcome", "steps", "nav_time", "path_length",
+                        "return", "min_human_dist"])
+            for name, s in results["scenarios"].items():
+                for r in s["records"]:
+                    w.writerow([name, r["seed"], r["outcome"], r["steps"], r["nav_time"],
+                                r["path_length"], r["return"], r["min_human_dist"]])
+
+
+def format_summary(results: dict[str, Any]) -> str:
+    lines = [f"{'scenario':18s} {'success':>8s} {'collision':>9s} {'human':>6s} {'obst':>6s} "
+             f"{'wall':>6s} {'timeout':>8s} {'nav time':>9s} {'path':>6s}"]
+    for name, s in results["scenarios"].items():
+        lines.append(
+            f"{name:18s} {s['success_rate']:8.3f} {s['collision_rate']:9.3f} "
+            f"{s['human_collision_rate']:6.3f} {s['obstacle_collision_rate']:6.3f} "
+            f"{s['wall_collision_rate']:6.3f} {s['timeout_rate']:8.3f} {s['nav_time']:9.2f} "
+            f"{s['path_length']:6.2f}")
+    return "\n".join(lines)

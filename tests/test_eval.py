@@ -1,0 +1,66 @@
+"""Metrics and the episode runner; ``heightnav train`` -> ``heightnav eval`` end to end."""
+
+import json
+
+import pytest
+
+from heightnav.cli import main
+from heightnav.eval.metrics import mean_and_sem, summarize, wilson_interval
+from heightnav.eval.runner import run_episodes
+from heightnav.policies import make
+from heightnav.sim.env import BatchedNavEnv
+
+
+def test_wilson_interval_known_values():
+    # 8 of 10: the textbook Wilson 95% interval is (0.490, 0.943)
+    lo, hi = wilson_interval(8, 10)
+    assert lo == pytest.approx(0.4902, abs=1e-4) and hi == pytest.approx(0.9433, abs=1e-4)
+    lo, hi = wilson_interval(0, 20)
+    assert lo == 0.0 and hi == pytest.approx(0.1611, abs=1e-4)
+    assert mean_and_sem([1.0, 2.0, 3.0]) == pytest.approx((2.0, 1 / 3**0.5))
+
+
+def test_summarize_hand_computed_records():
+    def rec(outcome, t, length):
+        return {"outcome": outcome, "nav_time": t, "path_length": length, "return": 1.0}
+    s = summarize([rec("success", 10.0, 5.0), rec("success", 20.0, 7.0),
+                   rec("collision_human", 3.0, 1.0), rec("collision_wall", 2.0, 1.0),
+                   rec("timeout", 49.1, 3.0)])
+    assert s["episodes"] == 5
+    assert s["success_rate"] == 0.4 and s["collision_rate"] == 0.4
+    assert s["human_collision_rate"] == 0.2 and s["wall_collision_rate"] == 0.2
+    assert s["obstacle_collision_rate"] == 0.0 and s["timeout_rate"] == 0.2
+    assert s["nav_time"] == 15.0 and s["path_length"] == 6.0  # successful episodes only
+
+
+def test_runner_gives_the_same_records_at_any_batch_size():
+    planner = make("goal_seeker", BatchedNavEnv("train", 1))
+    seeds = [5, 6, 7, 8, 9]
+    a = run_episodes(planner, "train", seeds, num_envs=1)
+    b = run_episodes(planner, "train", seeds, num_envs=3)
+    assert [r["seed"] for r in a] == seeds
+    strip = [{k: v for k, v in r.items() if k != "env"} for r in a]
+    assert strip == [{k: v for k, v in r.items() if k != "env"} for r in b]
+
+
+def test_train_then_eval_a_checkpoint_from_the_cli(tmp_path, capsys):
+    run = tmp_path / "run"
+    tiny = ["humans.count_min=1", "humans.count_max=2", "obstacles.count_min=1",
+            "obstacles.count_max=2", "world.max_steps=40"]
+    overrides = ["total_steps=256", "num_envs=8", "rollout_steps=16", "eval_every=0",
+                 "ppo.num_minibatches=2", "ppo.epochs=1",
+                 "scenario_overrides=[" + ",".join(f'"{o}"' for o in tiny) + "]"]
+    assert main(["train", "--policy", "height", "--out", str(run), "--no-progress",
+                 "--set", *overrides]) == 0
+    assert (run / "checkpoints" / "latest.pt").exists()
+    assert (run / "progress.csv").read_text().count("\n") == 3  # header + 2 updates
+    out = tmp_path / "eval.json"
+    assert main(["eval", "--policy", str(run / "checkpoints" / "latest.pt"), "--episodes", "3",
+                 "--no-progress", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    s = data["scenarios"]["train"]
+    assert s["episodes"] == 3 and len(s["records"]) == 3
+    assert s["success_rate"] + s["collision_rate"] + s["timeout_rate"] == pytest.approx(1.0)
+    # a bad checkpoint path is a clear error, not a traceback
+    assert main(["eval", "--policy", str(tmp_path / "nope.pt"), "--episodes", "1"]) == 2
+    assert "neither a registered policy" in capsys.readouterr().err
