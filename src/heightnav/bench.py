@@ -147,5 +147,32 @@ def bench_policy(scenario: str = "train", batch_sizes: list[int] | None = None,
         print(f"  {label:30s} {row['params']:9,d}" + "".join(
             f" {row[f'B={b}'] * 1e3:11.3f}" for b in batch_sizes))
         sys.stdout.flush()
+    # the exported runtime (heightnav.deploy.export) that a robot runs at batch 1
+    import tempfile
+
+    from .deploy.export import NumpyHeightPolicy, export_height
+
+    torch.set_num_threads(1)
+    for label, kw in (("height", {}), ("height (configs/height.yaml)", {
+            "human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
+            "head_sizes": (128, 128)})):
+        torch.manual_seed(0)
+        net = make("height", scenario=scenario, **kw).eval()
+        with tempfile.TemporaryDirectory() as tmp:
+            pol = NumpyHeightPolicy.load(export_height(net, f"{tmp}/policy.npz"))
+        obs = {k: v.numpy() for k, v in policy_inputs(net, scenario, 1).items()}
+        state = pol.initial_state(1)
+        for _ in range(20):
+            pol.step(obs, state)
+        times = []
+        for _ in range(repeats * 2):
+            t0 = time.perf_counter()
+            pol.step(obs, state)
+            times.append(time.perf_counter() - t0)
+        ms = float(np.median(times)) * 1e3
+        results[f"{label} exported"] = {"params": net.num_parameters(), "B=1": ms / 1e3}
+        print(f"  {label + ' exported':30s} {net.num_parameters():9,d} {ms:11.3f}   "
+              "(NumPy/numba runtime, actor only)")
+    torch.set_num_threads(threads)
     print("  reference HEIGHT: ~479k parameters, 2.4 ms per step (paper Table VI, with a GPU)")
     return results

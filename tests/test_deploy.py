@@ -1,0 +1,47 @@
+"""Exported NumPy runtime: parity with the torch network, file checks."""
+
+import numpy as np
+import pytest
+import torch
+
+from heightnav.bench import policy_inputs
+from heightnav.deploy.export import NumpyHeightPolicy, export_height
+from heightnav.policies import make
+
+
+@pytest.mark.parametrize("kw", [
+    {},
+    {"hh_attention": False},
+    {"rh_attention": False},
+    {"egocentric": False},
+    {"human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
+     "head_sizes": (128, 128)},
+])
+@pytest.mark.parametrize("batch", [1, 5])
+def test_exported_policy_matches_torch(tmp_path, kw, batch):
+    torch.manual_seed(0)
+    net = make("height", scenario="train", **kw).eval()
+    pol = NumpyHeightPolicy.load(export_height(net, tmp_path / "p.npz"))
+    obs = policy_inputs(net, "train", batch, seed=2)
+    obs["human_mask"][0, :] = False  # one env sees nobody
+    state = torch.randn(batch, net.hidden_size)
+    start = torch.zeros(batch, dtype=torch.bool)
+    start[-1] = True
+    with torch.no_grad():
+        ref = net(obs, state, start)
+    logits, new_state = pol.step({k: v.numpy() for k, v in obs.items()}, state.numpy(),
+                                 start.numpy())
+    np.testing.assert_allclose(logits, ref.logits.numpy(), rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(new_state, ref.state.numpy(), rtol=1e-4, atol=1e-5)
+    if net.rh_attention:
+        np.testing.assert_allclose(pol.last_attention["rh"], net.last_attention["rh"].numpy(),
+                                   atol=1e-5)
+
+
+def test_export_rejects_other_networks_and_bad_files(tmp_path):
+    with pytest.raises(TypeError, match="HEIGHT"):
+        export_height(make("homogat", scenario="train"), tmp_path / "x.npz")
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="not a heightnav NumPy policy"):
+        NumpyHeightPolicy.load(bad)
