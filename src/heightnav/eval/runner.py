@@ -63,6 +63,9 @@ def run_episodes(
     if hasattr(policy, "obs_keys") and isinstance(policy, torch.nn.Module):
         drive = NetworkDriver(policy, num_envs, deterministic, bf16)
     else:
+        if hasattr(policy, "bind"):
+            policy.bind(env)  # map-based planners read the obstacles of this env
+
         def drive(obs, episode_start):
             return policy(obs)
     wanted = set(seeds)

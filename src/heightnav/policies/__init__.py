@@ -3,7 +3,7 @@
 Learned networks (``height`` and its ablations, ``homogat``, ``dsrnn``, ``astar_cnn``,
 ``drl_vo``) are :class:`~heightnav.policies.base.RecurrentActorCritic` modules built
 with ``make(name, scenario=..., **overrides)``. Model-based controllers (today the
-demo's ``goal_seeker``) are callables ``policy(obs) -> actions`` built with
+demo's ``goal_seeker``, ``dwa``, ``orca``, ``social_force``) are callables ``policy(obs) -> actions`` built with
 ``make(name, env)``.
 """
 
@@ -12,6 +12,8 @@ from __future__ import annotations
 from functools import partial
 from typing import Any
 
+from .astar import AStarPurePursuit
+from .planners import DWA, ORCAPlanner, SocialForce
 from .simple import GoalSeeker
 
 
@@ -34,7 +36,8 @@ def _network_registry() -> dict[str, Any]:
 
 NETWORKS = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn",
             "astar_cnn", "drl_vo")
-PLANNERS = {"goal_seeker": GoalSeeker}
+PLANNERS = {"goal_seeker": GoalSeeker, "dwa": DWA, "orca": ORCAPlanner,
+            "social_force": SocialForce, "astar": AStarPurePursuit}
 
 
 def names() -> list[str]:
@@ -58,6 +61,8 @@ def sensor_overrides(name: str) -> dict[str, Any]:
         cls = network_class(name)
         cls = getattr(cls, "func", cls)
         return dict(cls.sensor_overrides)
+    if name in PLANNERS:
+        return dict(getattr(PLANNERS[name], "sensor_overrides", {}))
     return {}
 
 

@@ -1,0 +1,196 @@
+"""Model-based planners: action mapping, A* vs Dijkstra, goal reaching, clearance."""
+
+import heapq
+import math
+
+import numpy as np
+import pytest
+
+from heightnav.policies import make, sensor_overrides
+from heightnav.policies.astar import GridPlanner, astar_grid, pure_pursuit_subgoal, waypoints
+from heightnav.policies.planners import best_actions, holonomic_to_unicycle
+from heightnav.sim.env import BatchedNavEnv
+from heightnav.sim.world import _build_edges
+
+PLANNERS = ("dwa", "orca", "social_force", "astar")
+
+
+# ------------------------------------------------------------------ action mapping
+
+def test_mapping_picks_the_closest_reachable_action():
+    rng = np.random.default_rng(0)
+    n = 500
+    v, w = rng.uniform(-0.5, 0.5, n), rng.uniform(-1, 1, n)
+    v_des, w_des = rng.uniform(-0.8, 0.8, n), rng.uniform(-1.5, 1.5, n)
+    got = best_actions(v_des, w_des, v, w, 0.05, 0.1, 0.5, 1.0)
+    for b in range(n):
+        nv = np.clip(v[b] + (np.arange(9) // 3 - 1) * 0.05, -0.5, 0.5)
+        nw = np.clip(w[b] + (np.arange(9) % 3 - 1) * 0.1, -1, 1)
+        cost = ((nv - v_des[b]) / 0.5) ** 2 + ((nw - w_des[b]) / 1.0) ** 2
+        assert cost[got[b]] <= cost.min() + 1e-12
+    # an exactly reachable command gives that action
+    a = best_actions(np.array([0.25]), np.array([0.4]), np.array([0.2]), np.array([0.5]),
+                     0.05, 0.1, 0.5, 1.0)
+    assert a[0] == 2 * 3 + 0  # dv = +1, dw = -1
+
+
+def test_holonomic_command_turns_towards_it():
+    v, w = holonomic_to_unicycle(np.array([0.0, 0.4, -0.4]), np.array([0.4, 0.0, 0.0]),
+                                 np.zeros(3), 0.5, 1.0, 0.5, False)
+    assert w[0] == 1.0 and abs(v[0]) < 1e-12  # 90 deg left: turn, no forward speed
+    assert v[1] == pytest.approx(0.4) and w[1] == 0.0
+    assert v[2] == 0.0  # behind: no reversing unless allowed
+
+
+# ------------------------------------------------------------------ A*
+
+def _dijkstra(cost, start, goal):
+    rows, cols = cost.shape
+    best = {start: 0.0}
+    heap = [(0.0, start)]
+    while heap:
+        d, (r, c) = heapq.heappop(heap)
+        if (r, c) == goal:
+            return d
+        if d > best[(r, c)]:
+            continue
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                nr, nc = r + dr, c + dc
+                if (dr, dc) == (0, 0) or not (0 <= nr < rows and 0 <= nc < cols):
+                    continue
+                if not math.isfinite(cost[nr, nc]):
+                    continue
+                if dr and dc and not (math.isfinite(cost[r, nc]) and math.isfinite(cost[nr, c])):
+                    continue
+                nd = d + (math.sqrt(2) if dr and dc else 1.0) * (1 + cost[nr, nc])
+                if nd < best.get((nr, nc), math.inf):
+                    best[(nr, nc)] = nd
+                    heapq.heappush(heap, (nd, (nr, nc)))
+    return math.inf
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_astar_cost_equals_brute_force_dijkstra(seed):
+    rng = np.random.default_rng(seed)
+    rows, cols = rng.integers(5, 25, 2)
+    cost = rng.uniform(0, 3, (rows, cols))
+    cost[rng.random((rows, cols)) < 0.3] = np.inf
+    start = (int(rng.integers(rows)), int(rng.integers(cols)))
+    goal = (int(rng.integers(rows)), int(rng.integers(cols)))
+    cost[start], cost[goal] = 0.0, 0.0
+    got, path = astar_grid(cost, *start, *goal)
+    want = _dijkstra(cost, start, goal)
+    if math.isinf(want):
+        assert math.isinf(got) and len(path) == 0
+        return
+    assert got == pytest.approx(want, rel=1e-9)
+    assert tuple(path[0]) == start and tuple(path[-1]) == goal
+    # the returned path really has that cost
+    total = 0.0
+    for (r0, c0), (r1, c1) in zip(path[:-1], path[1:], strict=True):
+        assert max(abs(r1 - r0), abs(c1 - c0)) == 1
+        total += (math.sqrt(2) if r1 != r0 and c1 != c0 else 1.0) * (1 + cost[r1, c1])
+    assert total == pytest.approx(got, rel=1e-9)
+
+
+def test_unreachable_goal_is_a_clear_no_path():
+    half = 3.0
+    # a wall of rectangles across the arena
+    rects = np.array([[0.0, 0.0, 0.2, half, 0.0]])
+    res = GridPlanner(half, 0.2).plan(rects, 1, (-2.0, 0.0), (2.0, 0.0))
+    assert not res.found and res.reason == "no path" and len(res.points) == 0
+    res = GridPlanner(half, 0.2).plan(rects, 1, (0.0, 0.0), (2.0, 0.0))
+    assert not res.found and "start too close" in res.reason
+
+
+def test_waypoints_and_pure_pursuit():
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])
+    wp = waypoints(path, 6)
+    assert wp.shape == (6, 2) and np.allclose(wp[-1], [1.0, 2.0])
+    assert np.allclose(wp[0], [0.5, 0.0])
+    dense = np.stack([np.linspace(0, 5, 51), np.zeros(51)], 1)
+    sub = pure_pursuit_subgoal(dense, np.array([1.0, 0.3]), 1.0)
+    assert sub[0] == pytest.approx(2.1, abs=0.11)
+
+
+# ------------------------------------------------------------------ closed loop
+
+def _custom_world(name, rects, start, goal, theta, human=None):
+    """One env with a hand-made map, robot start/goal and at most one human."""
+    count = 1 if human is not None else 0
+    overrides = {"humans.count_min": count, "humans.count_max": count, "humans.static_max": 0,
+                 "sensors.max_humans": 1, "obstacles.count_min": 0, "obstacles.count_max": 4,
+                 "world.max_steps": 400, **sensor_overrides(name)}
+    env = BatchedNavEnv("train", 1, overrides=overrides, autoreset=False)
+    env.reset(seed=0)
+    s = env.state
+    if rects:
+        s.rects[0, :len(rects)] = rects
+    s.n_rects[0] = len(rects)
+    _build_edges(s, env.params, 0)
+    h = s.pos.shape[1] - 1
+    s.pos[0, h], s.goal[0, h], s.theta[0] = start, goal, theta
+    s.v[0], s.w[0] = 0.0, 0.0
+    s.prev_goal_dist[0] = math.dist(start, goal)
+    if human is not None:
+        (hx, hy), (gx, gy) = human
+        s.pos[0, 0], s.goal[0, 0] = (hx, hy), (gx, gy)
+        s.max_speed[0, 0] = 0.5
+        s.reactive[0, 0], s.ignore[0, 0, h] = False, True  # it does not see the robot
+    env._observe(np.ones(1, bool))
+    return env
+
+
+def _run(name, env, steps=400):
+    planner = make(name, env)
+    obs = env._copy_obs()
+    min_human = math.inf
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(planner(obs))
+        s = env.state
+        h = s.pos.shape[1] - 1
+        if h > 0:
+            min_human = min(min_human, float(np.linalg.norm(s.pos[0, 0] - s.pos[0, h])))
+        if term[0] or trunc[0]:
+            return info["episodes"][0], min_human
+    return {"outcome": "unfinished"}, min_human
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_planner_reaches_the_goal_in_an_empty_arena(name):
+    env = _custom_world(name, [], (-4.0, -3.0), (3.0, 2.5), 2.0)
+    record, _ = _run(name, env)
+    assert record["outcome"] == "success", record
+
+
+CORRIDOR = [[0.0, 1.0, 3.0, 0.3, 0.0], [0.0, -1.0, 3.0, 0.3, 0.0]]  # 1.4 m wide gap
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_planner_drives_through_a_corridor(name):
+    env = _custom_world(name, CORRIDOR, (-4.5, 0.0), (4.5, 0.2), 0.3)
+    record, _ = _run(name, env)
+    assert record["outcome"] == "success", record
+
+
+CROSSING_STARTS = (-4.3, -4.6, -4.9, -5.2)  # the human reaches the robot's line in time
+
+
+@pytest.mark.parametrize("name", ["dwa", "orca"])
+@pytest.mark.parametrize("y0", CROSSING_STARTS)
+def test_planner_keeps_clear_of_a_crossing_human(name, y0):
+    # the human walks across the robot's straight line to the goal, ignoring the robot
+    env = _custom_world(name, [], (-4.0, 0.0), (4.0, 0.0), 0.0, human=((0.5, y0), (0.5, 5.0)))
+    record, min_dist = _run(name, env)
+    assert record["outcome"] == "success", record
+    assert min_dist > 0.2 + 0.3  # bodies never touched
+
+
+def test_the_crossing_human_really_blocks_a_robot_that_ignores_humans():
+    outcomes = []
+    for y0 in CROSSING_STARTS:
+        env = _custom_world("astar", [], (-4.0, 0.0), (4.0, 0.0), 0.0,
+                            human=((0.5, y0), (0.5, 5.0)))
+        outcomes.append(_run("astar", env)[0]["outcome"])
+    assert outcomes == ["collision_human"] * len(CROSSING_STARTS)
