@@ -2,9 +2,9 @@
 
 Learned networks (``height`` and its ablations, ``homogat``, ``dsrnn``, ``astar_cnn``,
 ``drl_vo``) are :class:`~heightnav.policies.base.RecurrentActorCritic` modules built
-with ``make(name, scenario=..., **overrides)``. Model-based controllers (today the
-demo's ``goal_seeker``, ``dwa``, ``orca``, ``social_force``) are callables ``policy(obs) -> actions`` built with
-``make(name, env)``.
+with ``make(name, scenario=..., **overrides)``. Model-based controllers (``dwa``,
+``orca``, ``social_force``, ``astar`` and the demo's ``goal_seeker``) are callables
+``policy(obs) -> actions`` built with ``make(name, env)``.
 """
 
 from __future__ import annotations

@@ -141,7 +141,8 @@ def _dwa(px, py, gx, gy, th, v, w, humans, hmask, circles, cmask, circle_r, huma
                         if cmask[b, j]:
                             cx = px[b] + circles[b, j, 0]
                             cy = py[b] + circles[b, j, 1]
-                            if abs(cx - x) < clearance_cap + 1.0 and abs(cy - y) < clearance_cap + 1.0:
+                            near = clearance_cap + 1.0  # farther circles cannot matter
+                            if abs(cx - x) < near and abs(cy - y) < near:
                                 c = min(c, math.hypot(x - cx, y - cy) - robot_r - circle_r)
                     clear = min(clear, c)
                     if clear <= 0.0:
