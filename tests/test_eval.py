@@ -64,3 +64,27 @@ def test_train_then_eval_a_checkpoint_from_the_cli(tmp_path, capsys):
     # a bad checkpoint path is a clear error, not a traceback
     assert main(["eval", "--policy", str(tmp_path / "nope.pt"), "--episodes", "1"]) == 2
     assert "neither a registered policy" in capsys.readouterr().err
+
+
+def test_report_marks_the_best_value_per_scenario(tmp_path):
+    from heightnav.eval.report import report
+
+    def result(name, succ, coll, time):
+        m = {"episodes": 10, "success_rate": succ, "collision_rate": coll,
+             "human_collision_rate": coll, "obstacle_collision_rate": 0.0,
+             "wall_collision_rate": 0.0, "timeout_rate": 1 - succ - coll, "nav_time": time,
+             "path_length": 6.0}
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps({"name": name, "scenarios": {"train": m}}))
+        return path
+
+    md = report([result("a", 0.9, 0.1, 20.0), result("b", 0.5, 0.3, 15.0)], tmp_path / "out")
+    lines = [ln for ln in md.splitlines() if ln.startswith("| train")]
+    assert "**0.90**" in lines[0] and "**0.10**" in lines[0] and "**15.00**" in lines[1]
+    assert "**0.50**" not in lines[1]
+    for name in ("table.md", "table.csv", "table.tex", "rates.png"):
+        assert (tmp_path / "out" / name).exists()
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    with pytest.raises(ValueError, match="not a heightnav eval JSON"):
+        report([bad])

@@ -176,3 +176,31 @@ def bench_policy(scenario: str = "train", batch_sizes: list[int] | None = None,
     torch.set_num_threads(threads)
     print("  reference HEIGHT: ~479k parameters, 2.4 ms per step (paper Table VI, with a GPU)")
     return results
+
+
+def bench_planners(scenario: str = "train", batch: int = 64, steps: int = 200,
+                   names: list[str] | None = None) -> dict[str, float]:
+    """Median planner cost per env-step (the planner call only) at batch ``batch``."""
+    from .policies import PLANNERS, make, sensor_overrides
+    from .sim.env import BatchedNavEnv
+
+    names = names or [n for n in PLANNERS if n != "goal_seeker"]
+    print(f"heightnav bench planners: scenario {scenario!r}, B={batch}, median over {steps} "
+          "batch steps of the planner call (simulator step not included)")
+    results = {}
+    for name in names:
+        env = BatchedNavEnv(scenario, batch, overrides=sensor_overrides(name))
+        planner = make(name, env)
+        obs, _ = env.reset(seed=0)
+        times = []
+        for k in range(steps + 5):
+            t0 = time.perf_counter()
+            actions = planner(obs)
+            if k >= 5:
+                times.append(time.perf_counter() - t0)
+            obs, *_ = env.step(actions)
+        us = float(np.median(times)) / batch * 1e6
+        results[name] = us
+        print(f"  {name:14s} {us:9.1f} us per env-step")
+        sys.stdout.flush()
+    return results

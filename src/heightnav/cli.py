@@ -23,16 +23,46 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_render(args: argparse.Namespace) -> int:
-    from .policies import make
-    from .sim.env import BatchedNavEnv
-    from .viz.render import record_episode, save_frames
+def _policy_and_env(spec: str, scenario: str, overrides: list[str] | None):
+    """A registered policy name or a checkpoint path -> (policy, batch-of-one env, name)."""
+    from pathlib import Path
 
-    env = BatchedNavEnv(args.scenario, num_envs=1, overrides=args.set, autoreset=False)
-    policy = make(args.policy, env)
-    frames, record = record_episode(env, policy, args.seed, args.max_steps)
+    from .policies import NETWORKS, PLANNERS, make, sensor_overrides
+    from .sim.env import BatchedNavEnv
+
+    net = None
+    if spec in NETWORKS or spec in PLANNERS:
+        name = spec
+    elif Path(spec).exists():
+        from .rl.checkpoint import load_checkpoint, load_policy
+
+        net, _ = load_policy(spec)
+        name = load_checkpoint(spec)["config"]["policy"]
+    else:
+        raise FileNotFoundError(f"policy {spec!r}: neither a registered policy nor a checkpoint")
+    extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
+    env = BatchedNavEnv(scenario, num_envs=1, overrides=[*(overrides or []), *extra],
+                        autoreset=False)
+    if net is None:
+        net = make(name, env)
+        if name in NETWORKS:
+            net = net.eval()
+    return net, env, name
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from .viz.render import record_episode, save_frames, side_by_side
+
+    videos, records = [], []
+    for spec in args.policy.split(","):
+        policy, env, name = _policy_and_env(spec, args.scenario, args.set)
+        frames, record = record_episode(env, policy, args.seed, args.max_steps, title=name)
+        videos.append(frames)
+        records.append({"policy": spec, **record})
+    frames = videos[0] if len(videos) == 1 else side_by_side(videos)
     out = save_frames(frames, args.out, fps=args.fps)
-    print(json.dumps({"out": str(out), "frames": len(frames), **record}, default=str))
+    print(json.dumps({"out": str(out), "frames": len(frames), "episodes": records},
+                     default=str))
     return 0
 
 
@@ -70,6 +100,13 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .eval.report import report
+
+    print(report(args.results, args.out), end="")
+    return 0
+
+
 def _cmd_plot_curve(args: argparse.Namespace) -> int:
     from .eval.plots import plot_learning_curve
 
@@ -80,6 +117,13 @@ def _cmd_plot_curve(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.what == "planners":
+        from .bench import bench_planners
+
+        bench_planners(args.scenario, int(args.batch_sizes.split(",")[0])
+                       if args.batch_sizes != "1,16,64,256" else 64,
+                       names=args.names.split(",") if args.names else None)
+        return 0
     if args.what == "policy":
         from .bench import bench_policy
 
@@ -121,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="render one seeded episode (.gif, .mp4, .png strip)")
     r.add_argument("--scenario", default="train", help="shipped name or YAML path")
     r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--policy", default="goal_seeker")
+    r.add_argument("--policy", default="goal_seeker",
+                   help="registered name or checkpoint; several, comma-separated, side by side")
     r.add_argument("--out", default="episode.gif")
     r.add_argument("--fps", type=int, default=10)
     r.add_argument("--max-steps", type=int, default=None)
@@ -155,14 +200,19 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--no-progress", action="store_true")
     e.set_defaults(func=_cmd_eval)
 
+    rp = sub.add_parser("report", help="Table II from eval JSONs (Markdown, CSV, LaTeX, PNG)")
+    rp.add_argument("results", nargs="+", help="JSON files written by heightnav eval --json")
+    rp.add_argument("--out", default=None, help="folder for table.md/.csv/.tex and rates.png")
+    rp.set_defaults(func=_cmd_report)
+
     c = sub.add_parser("plot-curve", help="plot a training run's learning curve")
     c.add_argument("run", help="run folder or its progress.csv")
     c.add_argument("--reference", default=None, help="reference curve CSV to draw alongside")
     c.add_argument("--out", default="learning_curve.png")
     c.set_defaults(func=_cmd_plot_curve)
 
-    b = sub.add_parser("bench", help="benchmarks: 'sim' = simulator, 'policy' = networks")
-    b.add_argument("what", choices=["sim", "policy"])
+    b = sub.add_parser("bench", help="benchmarks: simulator, networks, planners")
+    b.add_argument("what", choices=["sim", "policy", "planners"])
     b.add_argument("--names", default=None, help="policy: comma-separated networks (all)")
     b.add_argument("--scenario", default="train")
     b.add_argument("--batch-sizes", default="1,16,64,256",

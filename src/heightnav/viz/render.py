@@ -37,6 +37,7 @@ class FrameRenderer:
         self.ax = self.fig.add_axes([0, 0, 1, 1])
         self.trail_robot: list[np.ndarray] = []
         self.trail_humans: list[np.ndarray] = []
+        self._cmap = None
 
     def close(self) -> None:
         import matplotlib.pyplot as plt
@@ -47,7 +48,45 @@ class FrameRenderer:
         self.trail_robot.clear()
         self.trail_humans.clear()
 
-    def draw(self, point_cloud: np.ndarray | None = None, title: str = "") -> np.ndarray:
+    def _attention_axes(self):
+        """Colour bar of the attention weights (created on first use)."""
+        if self._cmap is None:
+            import matplotlib as mpl
+
+            self._cmap = mpl.colormaps["plasma"]
+            cax = self.fig.add_axes([0.955, 0.08, 0.02, 0.5])
+            sm = mpl.cm.ScalarMappable(norm=mpl.colors.Normalize(0, 1), cmap=self._cmap)
+            self.fig.colorbar(sm, cax=cax).set_label("attention", fontsize=8)
+            cax.tick_params(labelsize=7)
+        return self._cmap
+
+    def _draw_attention(self, robot, humans, mask, attention, threshold):
+        """RH weights as thick lines robot -> human, HH weights as thin lines between
+        humans, for weights > ``threshold`` (the paper's attention figure)."""
+        cmap = self._attention_axes()
+        pos = robot[None, :] + humans[:, :2]
+        rh = attention.get("rh")
+        hh = attention.get("hh")
+        if hh is not None:
+            for i in np.flatnonzero(mask):
+                for j in np.flatnonzero(mask):
+                    if i != j and hh[i, j] > threshold:
+                        self.ax.plot(*zip(pos[i], pos[j], strict=True), color=cmap(hh[i, j]),
+                                     lw=0.8 + 2 * hh[i, j], alpha=0.8, zorder=3)
+        if rh is not None:
+            for j in np.flatnonzero(mask):
+                if rh[j] > threshold:
+                    self.ax.plot(*zip(robot, pos[j], strict=True), color=cmap(rh[j]),
+                                 lw=1.5 + 3 * rh[j], zorder=5)
+                    self.ax.text(*pos[j], f"{rh[j]:.2f}", fontsize=7, zorder=8,
+                                 ha="center", va="center", color="white")
+
+    def draw(self, point_cloud: np.ndarray | None = None, title: str = "",
+             attention: dict[str, np.ndarray] | None = None,
+             humans: np.ndarray | None = None, human_mask: np.ndarray | None = None,
+             threshold: float = 0.1) -> np.ndarray:
+        """One RGB frame. ``attention`` ({"rh": (M,), "hh": (M, M)}) with the observed
+        ``humans`` (M, 4) and ``human_mask`` it was computed on adds the overlay."""
         from matplotlib.patches import Circle, Polygon, Wedge
 
         env, b, ax = self.env, self.index, self.ax
@@ -98,6 +137,8 @@ class FrameRenderer:
             vel = s.vel[b, i]
             if np.hypot(*vel) > 1e-3:
                 ax.arrow(*s.pos[b, i], *(vel * 1.5), width=0.02, color=color, zorder=5)
+        if attention and humans is not None and human_mask is not None:
+            self._draw_attention(robot, humans, human_mask, attention, threshold)
         rr = cfg.robot.radius
         ax.add_patch(Circle(robot, rr, fc=ROBOT_COLOR, ec="black", zorder=6))
         ax.plot([robot[0], robot[0] + 2 * rr * math.cos(theta)],
@@ -121,30 +162,56 @@ def render_frame(env, index: int = 0) -> np.ndarray:
         r.close()
 
 
-def record_episode(env, policy: Callable[[dict[str, np.ndarray]], np.ndarray], seed: int,
-                   max_steps: int | None = None) -> tuple[list[np.ndarray], dict[str, Any]]:
+def record_episode(env, policy: Any, seed: int, max_steps: int | None = None,
+                   title: str = "") -> tuple[list[np.ndarray], dict[str, Any]]:
     """Run one episode of ``seed`` in a batch-of-one env and return (frames, record).
 
-    ``policy(obs) -> actions`` takes and returns batched arrays.
+    ``policy`` is a planner ``policy(obs) -> actions`` on batched arrays, or a network
+    (greedy actions); an attention network's weights are drawn on each frame (frame k
+    shows state k and the weights the policy computed from observation k).
     """
     if env.num_envs != 1:
         raise ValueError("record_episode needs a BatchedNavEnv with num_envs=1")
     env.autoreset = False
     obs, _ = env.reset(seeds=[seed])
+    driver = None
+    if hasattr(policy, "obs_keys") and hasattr(policy, "initial_state"):
+        from ..eval.runner import NetworkDriver
+
+        driver = NetworkDriver(policy, 1, deterministic=True)
+    elif hasattr(policy, "bind"):
+        policy.bind(env)
     renderer = FrameRenderer(env, 0)
-    frames = [renderer.draw(obs["point_cloud"][0])]
+    frames: list[np.ndarray] = []
     record: dict[str, Any] = {}
     limit = max_steps or env.cfg.world.max_steps
+    start = np.ones(1, np.bool_)
     try:
         for _ in range(limit):
-            obs, _, _, _, info = env.step(policy(obs))
-            frames.append(renderer.draw(obs["point_cloud"][0]))
+            if driver is not None:
+                actions = driver(obs, start)
+                att = {k: v[0].float().numpy() for k, v in policy.last_attention.items()
+                       if k in ("rh", "hh")}
+            else:
+                actions, att = policy(obs), None
+            frames.append(renderer.draw(obs["point_cloud"][0], title, att,
+                                        obs["humans"][0], obs["human_mask"][0]))
+            obs, _, _, _, info = env.step(actions)
+            start[:] = False
             if info["episodes"]:
                 record = info["episodes"][0]
                 break
+        frames.append(renderer.draw(obs["point_cloud"][0], title))
     finally:
         renderer.close()
     return frames, record
+
+
+def side_by_side(videos: list[list[np.ndarray]]) -> list[np.ndarray]:
+    """Frames of several episodes next to each other; shorter ones hold their last frame."""
+    length = max(len(v) for v in videos)
+    return [np.concatenate([v[min(k, len(v) - 1)] for v in videos], axis=1)
+            for k in range(length)]
 
 
 def save_frames(frames: list[np.ndarray], out: str | Path, fps: int = 10) -> Path:
