@@ -9,7 +9,6 @@ drawn from the simulator state and the observation (the same rays the policy saw
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
