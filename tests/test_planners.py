@@ -5,12 +5,11 @@ import math
 
 import numpy as np
 import pytest
+from worlds import custom_world as _custom_world
 
-from heightnav.policies import make, sensor_overrides
+from heightnav.policies import make
 from heightnav.policies.astar import GridPlanner, astar_grid, pure_pursuit_subgoal, waypoints
 from heightnav.policies.planners import best_actions, holonomic_to_unicycle
-from heightnav.sim.env import BatchedNavEnv
-from heightnav.sim.world import _build_edges
 
 PLANNERS = ("dwa", "orca", "social_force", "astar")
 
@@ -115,32 +114,6 @@ def test_waypoints_and_pure_pursuit():
 
 
 # ------------------------------------------------------------------ closed loop
-
-def _custom_world(name, rects, start, goal, theta, human=None):
-    """One env with a hand-made map, robot start/goal and at most one human."""
-    count = 1 if human is not None else 0
-    overrides = {"humans.count_min": count, "humans.count_max": count, "humans.static_max": 0,
-                 "sensors.max_humans": 1, "obstacles.count_min": 0, "obstacles.count_max": 4,
-                 "world.max_steps": 400, **sensor_overrides(name)}
-    env = BatchedNavEnv("train", 1, overrides=overrides, autoreset=False)
-    env.reset(seed=0)
-    s = env.state
-    if rects:
-        s.rects[0, :len(rects)] = rects
-    s.n_rects[0] = len(rects)
-    _build_edges(s, env.params, 0)
-    h = s.pos.shape[1] - 1
-    s.pos[0, h], s.goal[0, h], s.theta[0] = start, goal, theta
-    s.v[0], s.w[0] = 0.0, 0.0
-    s.prev_goal_dist[0] = math.dist(start, goal)
-    if human is not None:
-        (hx, hy), (gx, gy) = human
-        s.pos[0, 0], s.goal[0, 0] = (hx, hy), (gx, gy)
-        s.max_speed[0, 0] = 0.5
-        s.reactive[0, 0], s.ignore[0, 0, h] = False, True  # it does not see the robot
-    env._observe(np.ones(1, bool))
-    return env
-
 
 def _run(name, env, steps=400):
     planner = make(name, env)

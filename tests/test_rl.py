@@ -78,7 +78,9 @@ def test_ppo_learns_the_tiny_task(tmp_path):
     assert result["success_rate"] >= 0.9, result
     rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
     assert len(rows) == trainer.num_updates
-    assert float(rows[-1]["ep_reward_mean"]) > float(rows[0]["ep_reward_mean"])
+    rewards = [float(r["ep_reward_mean"]) for r in rows]
+    rewards = [r for r in rewards if r == r]  # NaN until the first episodes finish
+    assert rewards[-1] > rewards[0] + 10
 
 
 def test_resume_continues_schedule_and_counters(tmp_path):
@@ -156,3 +158,20 @@ def test_non_finite_loss_stops_and_keeps_the_last_good_checkpoint(tmp_path):
     assert kept["counters"]["update"] == 2
     assert all(torch.isfinite(v).all() for v in kept["model"].values())
     torch.testing.assert_close(kept["model"]["actor_out.weight"], good["actor_out.weight"])
+
+
+@pytest.mark.parametrize("policy", ["astar_cnn", "drl_vo", "dsrnn", "homogat"])
+def test_every_baseline_network_trains_and_evaluates(tmp_path, policy):
+    # planner-made inputs (A* waypoints, pure-pursuit sub-goal) and extra sensors included
+    cfg = _tiny_config(policy=policy, policy_kwargs={}, total_steps=2 * 64, rollout_steps=8,
+                       num_envs=8, scenario_overrides=TINY[:3] + ["humans.count_min=1",
+                                                                  "humans.count_max=2",
+                                                                  "humans.circle_radius=2",
+                                                                  "robot.goal_dist_min=1.5",
+                                                                  "robot.goal_dist_max=2.5"],
+                       ppo={"num_minibatches": 2, "epochs": 1})
+    trainer = Trainer(cfg, tmp_path / "run", progress=False)
+    trainer.train()
+    assert trainer.update == 2
+    result = trainer.evaluate(4)
+    assert result["episodes"] == 4

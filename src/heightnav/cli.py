@@ -8,15 +8,18 @@ import sys
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .policies import make
-    from .sim.env import BatchedNavEnv
+    from .rl.checkpoint import shipped_checkpoint
     from .viz.render import record_episode, save_frames
 
-    env = BatchedNavEnv(args.scenario, num_envs=1, autoreset=False)
-    policy = make("goal_seeker", env)
-    print(f"heightnav demo: scenario {env.cfg.name!r}, seed {args.seed}, policy goal_seeker "
-          "(a simple model-based controller; a trained HEIGHT policy will replace it)")
-    frames, record = record_episode(env, policy, args.seed)
+    spec = args.policy
+    if spec is None:
+        ckpt = shipped_checkpoint("height")
+        spec = str(ckpt) if ckpt is not None else "goal_seeker"
+    policy, env, name = _policy_and_env(spec, args.scenario, None)
+    what = ("the trained HEIGHT policy shipped with heightnav" if spec.endswith(".pt")
+            else f"policy {name}")
+    print(f"heightnav demo: scenario {env.cfg.name!r}, seed {args.seed}, {what}")
+    frames, record = record_episode(env, policy, args.seed, title=name)
     out = save_frames(frames, args.out)
     print(f"episode: {record.get('outcome', 'unfinished')} after {record.get('steps', '?')} "
           f"steps, path {record.get('path_length', float('nan')):.2f} m -> {out}")
@@ -107,6 +110,22 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .rl.checkpoint import load_policy, strip_checkpoint
+
+    if args.weights:
+        print(strip_checkpoint(args.checkpoint, args.weights))
+    if args.numpy:
+        from .deploy.export import export_height
+
+        net, scenario = load_policy(args.checkpoint)
+        print(export_height(net, args.numpy, scenario.to_dict()))
+    if not (args.weights or args.numpy):
+        print("heightnav export: give --weights and/or --numpy", file=sys.stderr)
+        return 2
+    return 0
+
+
 def _cmd_plot_curve(args: argparse.Namespace) -> int:
     from .eval.plots import plot_learning_curve
 
@@ -160,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--scenario", default="train")
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--out", default="heightnav_demo.gif")
+    d.add_argument("--policy", default=None,
+                   help="policy name or checkpoint (default: the shipped HEIGHT checkpoint)")
     d.set_defaults(func=_cmd_demo)
 
     r = sub.add_parser("render", help="render one seeded episode (.gif, .mp4, .png strip)")
@@ -205,6 +226,12 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", default=None, help="folder for table.md/.csv/.tex and rates.png")
     rp.set_defaults(func=_cmd_report)
 
+    x = sub.add_parser("export", help="weights-only checkpoint and/or NumPy runtime (.npz)")
+    x.add_argument("checkpoint")
+    x.add_argument("--weights", default=None, help="write a weights-only checkpoint here")
+    x.add_argument("--numpy", default=None, help="write the NumPy/numba HEIGHT runtime here")
+    x.set_defaults(func=_cmd_export)
+
     c = sub.add_parser("plot-curve", help="plot a training run's learning curve")
     c.add_argument("run", help="run folder or its progress.csv")
     c.add_argument("--reference", default=None, help="reference curve CSV to draw alongside")
@@ -236,7 +263,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, ValueError, KeyError, RuntimeError, FileNotFoundError) as err:
+    except (ConfigError, ValueError, KeyError, RuntimeError, FileNotFoundError,
+            TypeError) as err:
         print(f"heightnav {args.command}: error: {err}", file=sys.stderr)
         return 2
 

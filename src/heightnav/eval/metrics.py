@@ -59,4 +59,24 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         out[key], out[key + "_sem"] = mean, sem
     mean, sem = mean_and_sem([float(r["return"]) for r in records])
     out["mean_return"], out["mean_return_sem"] = mean, sem
+    # social and smoothness metrics (all episodes; see docs/metrics.md)
+    for key in ("intrusion_ratio", "personal_space_ratio", "mean_jerk", "path_irregularity"):
+        vals = [float(r[key]) for r in records if key in r]
+        out[key], out[key + "_sem"] = mean_and_sem(vals)
+    dists = [float(r["min_human_dist"]) for r in records
+             if "min_human_dist" in r and math.isfinite(float(r["min_human_dist"]))]
+    out["min_human_dist"], out["min_human_dist_sem"] = mean_and_sem(dists)
+    spl = [spl_term(r) for r in records if "start_goal_dist" in r or "shortest_path" in r]
+    out["spl"], out["spl_sem"] = mean_and_sem(spl)
     return out
+
+
+def spl_term(record: dict[str, Any]) -> float:
+    """Success weighted by path length (Anderson et al. 2018) of one episode:
+    S * l / max(p, l), l the shortest path (A* on the map when the runner computed it,
+    else the straight start-goal distance), p the path driven."""
+    if record["outcome"] != "success":
+        return 0.0
+    shortest = float(record.get("shortest_path", record.get("start_goal_dist", 0.0)))
+    driven = float(record["path_length"])
+    return shortest / max(driven, shortest, 1e-9)

@@ -49,19 +49,25 @@ def run_episodes(
     deterministic: bool = True,
     bf16: bool = False,
     on_episode: Callable[[dict[str, Any]], None] | None = None,
+    shortest_paths: bool = True,
 ) -> list[dict[str, Any]]:
     """Episode records (in seed order) of ``policy`` on ``seeds``.
 
     ``policy`` is a network (:class:`RecurrentActorCritic`) or a planner callable
-    ``policy(obs) -> actions``.
+    ``policy(obs) -> actions``. ``shortest_paths`` adds each episode's A* start-goal
+    length on the static map (``shortest_path``, for SPL).
     """
     seeds = [int(s) for s in seeds]
     if not seeds:
         return []
     num_envs = max(1, min(int(num_envs), len(seeds)))
     env = BatchedNavEnv(scenario, num_envs, overrides=overrides, autoreset=False)
+    extra = None
     if hasattr(policy, "obs_keys") and isinstance(policy, torch.nn.Module):
+        from ..policies.astar import PlannerInputs
+
         drive = NetworkDriver(policy, num_envs, deterministic, bf16)
+        extra = PlannerInputs(env, policy.obs_keys)
     else:
         if hasattr(policy, "bind"):
             policy.bind(env)  # map-based planners read the obstacles of this env
@@ -74,6 +80,30 @@ def run_episodes(
     current = np.array(queue[:num_envs], np.int64)
     del queue[:num_envs]
     obs, _ = env.reset(seeds=current)
+    if extra is not None:
+        obs = extra(obs)
+    shortest: dict[int, float] = {}
+    grid = None
+    if shortest_paths:
+        from ..policies.astar import GridPlanner
+
+        grid = GridPlanner(env.cfg.world.arena_size / 2, env.cfg.robot.radius)
+
+    def plan_new(envs):
+        # geodesic start-goal length on the static map, for SPL
+        if grid is None:
+            return
+        s = env.state
+        for b in envs:
+            seed = int(current[b])
+            if seed in wanted and seed not in shortest:
+                res = grid.plan(s.rects[b], int(s.n_rects[b]), tuple(s.pos[b, -1]),
+                                tuple(s.goal[b, -1]))
+                if res.found:
+                    shortest[seed] = float(np.linalg.norm(np.diff(res.points, axis=0),
+                                                          axis=1).sum())
+
+    plan_new(range(num_envs))
     start = np.ones(num_envs, np.bool_)
     records: dict[int, dict[str, Any]] = {}
     while len(records) < len(wanted):
@@ -82,9 +112,13 @@ def run_episodes(
         done = term | trunc
         start = done.copy()
         if not done.any():
+            if extra is not None:
+                obs = extra(obs)
             continue
         for rec in info["episodes"]:
             if rec["seed"] in wanted and rec["seed"] not in records:
+                if rec["seed"] in shortest:
+                    rec["shortest_path"] = shortest[rec["seed"]]
                 records[rec["seed"]] = rec
                 if on_episode is not None:
                     on_episode(rec)
@@ -95,4 +129,7 @@ def run_episodes(
                 current[b] = filler
                 filler += 1
         obs = env.reset_envs(done, current)
+        plan_new(np.flatnonzero(done))
+        if extra is not None:
+            obs = extra(obs)
     return [records[s] for s in seeds]

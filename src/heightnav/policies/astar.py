@@ -291,3 +291,35 @@ class AStarPurePursuit:
                                              self.v_max, self.w_max, self.turn_time, False)
         return best_actions(v_des, w_des, robot[:, 5].copy(), robot[:, 6].copy(), self.dv,
                             self.dw, self.v_max, self.w_max)
+
+
+PLANNER_KEYS = ("waypoints", "subgoal")
+PLANNER_SHAPES = {"waypoints": ((6, 2), np.float32), "subgoal": ((2,), np.float32)}
+
+
+class PlannerInputs:
+    """Adds the planner-made observation keys a network needs (``waypoints``: 6 A*
+    waypoints of the episode, (B, 6, 2); ``subgoal``: the pure-pursuit point, (B, 2);
+    world coordinates) to the simulator's observation dict.
+
+    Call it on every observation right after ``reset`` / ``step``: it reads the env's
+    current state, so for a just-ended episode (``info["final_obs"]``) it gives the next
+    episode's path.
+    """
+
+    def __init__(self, env: Any, keys: tuple[str, ...], lookahead: float = 0.8) -> None:
+        self.keys = tuple(k for k in keys if k in PLANNER_KEYS)
+        self.follower = AStarPurePursuit(env, lookahead=lookahead) if self.keys else None
+
+    def bind(self, env: Any) -> None:
+        if self.follower is not None:
+            self.follower.bind(env)
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if self.follower is None:
+            return obs
+        if "waypoints" in self.keys:
+            obs["waypoints"] = self.follower.waypoints(6).astype(np.float32)
+        if "subgoal" in self.keys:
+            obs["subgoal"] = self.follower.subgoals().astype(np.float32)
+        return obs

@@ -82,3 +82,17 @@ def load_policy(path: str | Path):
         raise CheckpointError(f"checkpoint {str(path)!r}: weights do not fit the "
                               f"{cfg['policy']!r} network: {err}") from None
     return net.eval(), scenario
+
+
+def strip_checkpoint(src: str | Path, dst: str | Path) -> Path:
+    """A weights-only copy (config, scenario, weights, counters; no optimizer or RNG):
+    what ships with the package and what ``heightnav eval`` / ``demo`` need."""
+    data = load_checkpoint(src)
+    keep = {k: data[k] for k in ("config", "scenario", "model", "counters") if k in data}
+    return save_checkpoint(keep, dst)
+
+
+def shipped_checkpoint(name: str = "height") -> Path | None:
+    """The trained checkpoint shipped inside the package, if any."""
+    path = Path(__file__).resolve().parent.parent / "models" / f"{name}.pt"
+    return path if path.exists() else None

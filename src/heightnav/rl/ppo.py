@@ -32,6 +32,7 @@ from ..config import (
 from ..eval.metrics import summarize
 from ..eval.runner import run_episodes
 from ..policies import make, sensor_overrides
+from ..policies.astar import PLANNER_SHAPES, PlannerInputs
 from ..policies.base import RecurrentActorCritic
 from ..sim.env import BatchedNavEnv, observation_shapes
 from ..sim.state import REWARD_TERMS
@@ -114,8 +115,11 @@ class Trainer:
         if ckpt is not None:
             self._restore(ckpt)
         self.env = BatchedNavEnv(self.scenario, cfg.num_envs, autoreset=True)
+        # A* waypoints / pure-pursuit sub-goals for the networks that read them
+        self.planner_inputs = PlannerInputs(self.env, self.net.obs_keys)
         keys = self.net.obs_keys
         shapes = {k: v for k, v in observation_shapes(self.scenario).items() if k in keys}
+        shapes.update({k: v for k, v in PLANNER_SHAPES.items() if k in keys})
         self.buffer = RolloutBuffer(shapes, cfg.rollout_steps, cfg.num_envs,
                                     self.net.hidden_size)
         self.recent: deque[dict[str, Any]] = deque(maxlen=cfg.stats_window)
@@ -204,7 +208,7 @@ class Trainer:
         n = self.cfg.eval_episodes if episodes is None else episodes
         seeds = VALIDATION_SEED_BASE + np.arange(n)
         records = run_episodes(self.net, self.scenario, seeds, num_envs=min(64, n),
-                               deterministic=True, bf16=self.cfg.bf16)
+                               deterministic=True, bf16=self.cfg.bf16, shortest_paths=False)
         self.net.train()
         out = summarize(records)
         out.update(update=self.update, timesteps=self.global_step)
@@ -238,7 +242,7 @@ class Trainer:
         self.next_seed += b
         obs, _ = self.env.reset(seeds=seeds)
         # the env hands later episodes the next seeds after these
-        return obs
+        return self.planner_inputs(obs)
 
     def _tensors(self, obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
         return {k: torch.from_numpy(obs[k]) for k in self.net.obs_keys}
@@ -263,6 +267,9 @@ class Trainer:
             buf.values[t] = out.value.float()
             state = out.state
             obs, reward, term, trunc, info = self.env.step(actions.numpy())
+            obs = self.planner_inputs(obs)
+            if "final_obs" in info:
+                info["final_obs"] = self.planner_inputs(info["final_obs"])
             done = term | trunc
             ep_return += reward
             ep_terms += np.stack([info["reward_terms"][n] for n in REWARD_TERMS], axis=1)

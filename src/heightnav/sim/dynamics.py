@@ -28,7 +28,19 @@ from .state import (
     COLLISION_HUMAN,
     COLLISION_OBSTACLE,
     COLLISION_WALL,
+    INTRUSION_DIST,
+    PERSONAL_SPACE_DIST,
     RUNNING,
+    SO_AX,
+    SO_AY,
+    SO_INTRUSION,
+    SO_JERK,
+    SO_JERK_N,
+    SO_PERSONAL,
+    SO_ROT,
+    SO_THETA,
+    SO_UX,
+    SO_UY,
     SUCCESS,
     TIMEOUT,
 )
@@ -37,6 +49,25 @@ from .world import random_human_goal
 N_ACTIONS = 9
 # reward_terms columns (state.REWARD_TERMS)
 R_GOAL, R_COLLISION, R_DISCOMFORT, R_PROGRESS, R_SPIN, R_TIME, R_REVERSE = range(7)
+
+
+@njit(cache=True, inline="always")
+def _social_step(acc, d_human, ux, uy, theta, step, dt):
+    """Accumulate the social and smoothness metrics of one step (State.social row)."""
+    if d_human < INTRUSION_DIST:
+        acc[SO_INTRUSION] += 1.0
+    if d_human < PERSONAL_SPACE_DIST:
+        acc[SO_PERSONAL] += 1.0
+    turn = theta - acc[SO_THETA]
+    acc[SO_ROT] += abs(math.atan2(math.sin(turn), math.cos(turn)))
+    acc[SO_THETA] = theta
+    ax = (ux - acc[SO_UX]) / dt
+    ay = (uy - acc[SO_UY]) / dt
+    if step >= 2:  # jerk needs two accelerations (the robot starts at rest)
+        acc[SO_JERK] += math.sqrt((ax - acc[SO_AX]) ** 2 + (ay - acc[SO_AY]) ** 2) / dt
+        acc[SO_JERK_N] += 1.0
+    acc[SO_UX], acc[SO_UY] = ux, uy
+    acc[SO_AX], acc[SO_AY] = ax, ay
 
 
 @njit(cache=True, inline="always")
@@ -156,6 +187,8 @@ def step_dynamics(S, P, actions, new_vel, rewards, terminated, truncated):
         S.min_human_dist[b] = min(S.min_human_dist[b], d_human)
         if d_human < P.discomfort_dist:
             S.near_human_steps[b] += 1
+        _social_step(S.social[b], d_human, robot_move[b, 0] / dt, robot_move[b, 1] / dt,
+                     S.theta[b], S.step[b], dt)
 
         terms = S.reward_terms[b]
         terms[:] = 0.0

@@ -29,12 +29,32 @@ from .state import (
     FALLBACK_NAMES,
     OUTCOME_NAMES,
     REWARD_TERMS,
+    SO_D0,
+    SO_HEAD0,
+    SO_INTRUSION,
+    SO_JERK,
+    SO_JERK_N,
+    SO_PERSONAL,
+    SO_ROT,
     SUCCESS,
     State,
     allocate_state,
     make_params,
 )
 from .world import reset_envs
+
+
+def social_metrics(acc: np.ndarray, steps: int, path_length: float) -> dict[str, float]:
+    """Episode values of the accumulators in ``State.social`` (see docs/metrics.md)."""
+    n = max(steps, 1)
+    extra_turn = max(0.0, acc[SO_ROT] - acc[SO_HEAD0])
+    return {
+        "intrusion_ratio": float(acc[SO_INTRUSION] / n),
+        "personal_space_ratio": float(acc[SO_PERSONAL] / n),
+        "mean_jerk": float(acc[SO_JERK] / acc[SO_JERK_N]) if acc[SO_JERK_N] else 0.0,
+        "path_irregularity": float(extra_turn / path_length) if path_length > 1e-9 else 0.0,
+        "start_goal_dist": float(acc[SO_D0]),
+    }
 
 
 def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], Any]]:
@@ -195,6 +215,7 @@ class BatchedNavEnv:
             "near_human_steps": int(s.near_human_steps[b]),
             "fallbacks": {name: int(s.fallbacks[b, k]) for k, name in
                           enumerate(FALLBACK_NAMES)},
+            **social_metrics(s.social[b], int(s.step[b]), float(s.path_length[b])),
         }
 
     def fallbacks(self) -> dict[str, np.ndarray]:

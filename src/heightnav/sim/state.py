@@ -26,6 +26,15 @@ OUTCOME_NAMES = ("running", "success", "collision_human", "collision_obstacle",
 FALLBACK_NAMES = ("obstacle_gap_relaxed", "obstacles_dropped", "robot_rule_dropped",
                   "robot_placement_failed", "humans_dropped", "human_goal_fallback")
 
+# per-episode accumulators of the social / smoothness metrics (``State.social`` columns)
+SOCIAL_NAMES = ("intrusion_steps", "personal_space_steps", "jerk_sum", "jerk_count",
+                "rotation_sum", "start_heading_error", "prev_theta", "prev_ux", "prev_uy",
+                "prev_ax", "prev_ay", "start_goal_dist")
+(SO_INTRUSION, SO_PERSONAL, SO_JERK, SO_JERK_N, SO_ROT, SO_HEAD0, SO_THETA, SO_UX, SO_UY,
+ SO_AX, SO_AY, SO_D0) = range(len(SOCIAL_NAMES))
+INTRUSION_DIST = 0.25  # m between bodies: an intrusion
+PERSONAL_SPACE_DIST = 0.5  # m between bodies: inside personal space
+
 # reward terms (``State.reward_terms`` columns)
 REWARD_TERMS = ("goal", "collision", "discomfort", "progress", "spin", "time", "reverse")
 
@@ -177,6 +186,7 @@ class State(NamedTuple):
     reward_terms: np.ndarray  # (B, len(REWARD_TERMS)) of the last step
     episode_return: np.ndarray  # (B,)
     fallbacks: np.ndarray  # (B, len(FALLBACK_NAMES)) counts of this episode
+    social: np.ndarray  # (B, len(SOCIAL_NAMES)) metric accumulators of this episode
 
 
 def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
@@ -203,4 +213,5 @@ def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
         min_human_dist=np.full(b, np.inf), near_human_steps=np.zeros(b, np.int64),
         reward_terms=np.zeros((b, len(REWARD_TERMS))), episode_return=np.zeros(b),
         fallbacks=np.zeros((b, len(FALLBACK_NAMES)), np.int64),
+        social=np.zeros((b, len(SOCIAL_NAMES))),
     )

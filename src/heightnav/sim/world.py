@@ -16,6 +16,7 @@ from numba import njit
 from .geometry import obstacle_distance, segment_hits_rect
 from .orca import _add_polygon
 from .rng import normal, randint, uniform, uniform_range
+from .state import SO_D0, SO_HEAD0, SO_THETA
 
 # fallback columns (see state.FALLBACK_NAMES)
 FB_GAP, FB_OBST_DROP, FB_RULE, FB_ROBOT, FB_HUMAN_DROP, FB_GOAL = range(6)
@@ -297,5 +298,10 @@ def reset_envs(S, P, mask, seeds, seed_rng):
         S.path_length[b] = 0.0
         S.min_human_dist[b] = np.inf
         S.near_human_steps[b] = 0
+        S.social[b] = 0.0
+        err = math.atan2(dy, dx) - S.theta[b]
+        S.social[b, SO_HEAD0] = abs(math.atan2(math.sin(err), math.cos(err)))
+        S.social[b, SO_THETA] = S.theta[b]
+        S.social[b, SO_D0] = S.prev_goal_dist[b]
         S.reward_terms[b] = 0.0
         S.episode_return[b] = 0.0

@@ -176,8 +176,11 @@ def record_episode(env, policy: Any, seed: int, max_steps: int | None = None,
     driver = None
     if hasattr(policy, "obs_keys") and hasattr(policy, "initial_state"):
         from ..eval.runner import NetworkDriver
+        from ..policies.astar import PlannerInputs
 
         driver = NetworkDriver(policy, 1, deterministic=True)
+        extra = PlannerInputs(env, policy.obs_keys)
+        obs = extra(obs)
     elif hasattr(policy, "bind"):
         policy.bind(env)
     renderer = FrameRenderer(env, 0)
@@ -196,6 +199,8 @@ def record_episode(env, policy: Any, seed: int, max_steps: int | None = None,
             frames.append(renderer.draw(obs["point_cloud"][0], title, att,
                                         obs["humans"][0], obs["human_mask"][0]))
             obs, _, _, _, info = env.step(actions)
+            if driver is not None:
+                obs = extra(obs)
             start[:] = False
             if info["episodes"]:
                 record = info["episodes"][0]
