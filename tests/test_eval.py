@@ -5,6 +5,7 @@ import json
 import pytest
 
 from heightnav.cli import main
+from heightnav.config import load_scenario
 from heightnav.eval.metrics import mean_and_sem, summarize, wilson_interval
 from heightnav.eval.runner import run_episodes
 from heightnav.policies import make
@@ -88,3 +89,35 @@ def test_report_marks_the_best_value_per_scenario(tmp_path):
     bad.write_text("{}")
     with pytest.raises(ValueError, match="not a heightnav eval JSON"):
         report([bad])
+
+
+def test_network_records_do_not_depend_on_the_batch_size():
+    import torch
+
+    torch.manual_seed(0)
+    net = make("height", scenario="train").eval()
+    seeds = list(range(40, 46))
+    over = ["world.max_steps=60"]
+    a = run_episodes(net, "train", seeds, num_envs=1, overrides=over)
+    b = run_episodes(net, "train", seeds, num_envs=4, overrides=over)
+    strip = [{k: v for k, v in r.items() if k != "env"} for r in a]
+    assert strip == [{k: v for k, v in r.items() if k != "env"} for r in b]
+
+
+def test_checkpoint_selection_and_failure_rendering(tmp_path, capsys):
+    run = tmp_path / "run"
+    overrides = ["total_steps=512", "num_envs=8", "rollout_steps=16", "eval_every=0",
+                 "checkpoint_every=1", "ppo.num_minibatches=2", "ppo.epochs=1",
+                 'scenario_overrides=["world.max_steps=30"]']
+    assert main(["train", "--out", str(run), "--no-progress", "--set", *overrides]) == 0
+    assert len(list((run / "checkpoints").glob("update_*.pt"))) == 4
+    fails = tmp_path / "fails"
+    short = tmp_path / "short.yaml"
+    load_scenario("train", ["world.max_steps=30"]).save(short)
+    assert main(["eval", "--checkpoints", str(run), "--last", "2", "--select-episodes", "4",
+                 "--episodes", "3", "--scenario", str(short), "--no-progress",
+                 "--save-failures", str(fails),
+                 "--max-failures", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "selected" in text and "update_000000" in text
+    assert 1 <= len(list(fails.glob("*.gif"))) <= 2  # 30-step episodes mostly time out

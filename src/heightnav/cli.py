@@ -94,12 +94,33 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from .eval.evaluate import evaluate, format_summary, write_results
+    from .eval.evaluate import (
+        evaluate,
+        format_summary,
+        save_failures,
+        select_checkpoint,
+        write_results,
+    )
 
-    results = evaluate(args.policy, args.scenario, args.episodes, args.seed_offset,
+    policy = args.policy
+    if args.checkpoints:
+        best, scores = select_checkpoint(args.checkpoints, args.last, args.select,
+                                         args.select_episodes, num_envs=args.num_envs)
+        print(f"selected {best} (best {args.select} of the last {len(scores)} checkpoints "
+              "on validation seeds)")
+        policy = str(best)
+    elif policy is None:
+        print("heightnav eval: give --policy or --checkpoints", file=sys.stderr)
+        return 2
+    results = evaluate(policy, args.scenario, args.episodes, args.seed_offset,
                        num_envs=args.num_envs, progress=not args.no_progress)
+    if args.checkpoints:
+        results["selection"] = scores
     write_results(results, args.json, args.csv)
     print(format_summary(results))
+    if args.save_failures:
+        paths = save_failures(results, args.save_failures, args.max_failures)
+        print(f"{len(paths)} failed episodes rendered to {args.save_failures}")
     return 0
 
 
@@ -210,7 +231,15 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(func=_cmd_train)
 
     e = sub.add_parser("eval", help="evaluate a policy or checkpoint on held-out test seeds")
-    e.add_argument("--policy", required=True, help="registered policy name or checkpoint path")
+    e.add_argument("--policy", default=None, help="registered policy name or checkpoint path")
+    e.add_argument("--checkpoints", default=None, metavar="RUN_DIR",
+                   help="pick the best of the run's last checkpoints (validation seeds)")
+    e.add_argument("--last", type=int, default=5, help="with --checkpoints: how many")
+    e.add_argument("--select", default="success", choices=["success", "return"])
+    e.add_argument("--select-episodes", type=int, default=200)
+    e.add_argument("--save-failures", default=None, metavar="DIR",
+                   help="render failed episodes (GIF) into DIR")
+    e.add_argument("--max-failures", type=int, default=20, help="per scenario")
     e.add_argument("--scenario", default="train", help="scenario name, YAML path, or 'all'")
     e.add_argument("--episodes", type=int, default=500)
     e.add_argument("--seed-offset", type=int, default=0,

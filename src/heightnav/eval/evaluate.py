@@ -67,14 +67,71 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
             bar = tqdm(total=episodes, desc=f"{name}", unit="ep", leave=False)
         tick = bar.update if bar is not None else None
         records = run_episodes(pol, cfg, seeds, num_envs=num_envs,
-                               on_episode=(lambda _record, tick=tick: tick(1)) if tick else None)
+                               on_episode=(lambda _record, tick=tick: tick(1)) if tick else None,
+                               allow_interrupt=True)
         if bar is not None:
             bar.close()
+        if len(records) < episodes:
+            results["interrupted"] = True
         summary = summarize(records)
         summary["label"] = label
         summary["records"] = records
         results["scenarios"][name] = summary
+        if results.get("interrupted"):
+            break
     return results
+
+
+def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success",
+                      episodes: int = 200, scenario: str = "train", num_envs: int = 50,
+                      progress: bool = True) -> tuple[Path, list[dict[str, Any]]]:
+    """The best of the last ``last`` numbered checkpoints of a run (the paper's
+    protocol), judged on validation seeds (never the test seeds, so the reported test
+    numbers stay unbiased). ``metric``: success (highest success rate) or return."""
+    from ..config import VALIDATION_SEED_BASE
+
+    folder = Path(run_dir)
+    folder = folder / "checkpoints" if (folder / "checkpoints").is_dir() else folder
+    candidates = sorted(folder.glob("update_*.pt"))[-last:]
+    if not candidates:
+        raise FileNotFoundError(f"--checkpoints {run_dir}: no update_*.pt checkpoints")
+    if metric not in ("success", "return"):
+        raise ValueError(f"--select {metric!r}: use 'success' or 'return'")
+    key = "success_rate" if metric == "success" else "mean_return"
+    seeds = VALIDATION_SEED_BASE + 500_000 + np.arange(episodes)
+    scores = []
+    for path in candidates:
+        pol, cfg, _ = _build(str(path), scenario)
+        summary = summarize(run_episodes(pol, cfg, seeds, num_envs=num_envs,
+                                         shortest_paths=False))
+        scores.append({"checkpoint": str(path), key: summary[key]})
+        if progress:
+            print(f"  {path.name}: {key} {summary[key]:.3f} on {episodes} validation episodes")
+    best = max(range(len(scores)), key=lambda i: (scores[i][key], i))
+    return candidates[best], scores
+
+
+def save_failures(results: dict[str, Any], out_dir: str | Path, limit: int = 20) -> list[Path]:
+    """Render the failed episodes (collision / timeout) of an evaluation as GIFs."""
+    from ..viz.render import record_episode, save_frames
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, summary in results["scenarios"].items():
+        failed = [r for r in summary["records"] if r["outcome"] != "success"][:limit]
+        for rec in failed:
+            pol, cfg, _ = _build(results["policy"], name)
+            from ..sim.env import BatchedNavEnv
+
+            env = BatchedNavEnv(cfg, 1, autoreset=False)
+            frames, replay = record_episode(env, pol, rec["seed"], title=rec["outcome"])
+            if replay.get("outcome") != rec["outcome"]:
+                print(f"warning: seed {rec['seed']} replayed as {replay.get('outcome')}, "
+                      f"evaluated as {rec['outcome']}")
+            stem = Path(name).stem  # a scenario given as a YAML path
+            written.append(save_frames(frames, out / f"{stem}_{rec['seed']}_{rec['outcome']}.gif"))
+    return written
 
 
 def write_results(results: dict[str, Any], json_path: str | None, csv_path: str | None) -> None:

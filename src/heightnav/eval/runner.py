@@ -50,12 +50,14 @@ def run_episodes(
     bf16: bool = False,
     on_episode: Callable[[dict[str, Any]], None] | None = None,
     shortest_paths: bool = True,
+    allow_interrupt: bool = False,
 ) -> list[dict[str, Any]]:
     """Episode records (in seed order) of ``policy`` on ``seeds``.
 
     ``policy`` is a network (:class:`RecurrentActorCritic`) or a planner callable
     ``policy(obs) -> actions``. ``shortest_paths`` adds each episode's A* start-goal
-    length on the static map (``shortest_path``, for SPL).
+    length on the static map (``shortest_path``, for SPL). With ``allow_interrupt``,
+    Ctrl-C returns the episodes finished so far (seed order, missing ones left out).
     """
     seeds = [int(s) for s in seeds]
     if not seeds:
@@ -106,6 +108,18 @@ def run_episodes(
     plan_new(range(num_envs))
     start = np.ones(num_envs, np.bool_)
     records: dict[int, dict[str, Any]] = {}
+    try:
+        _loop(env, drive, extra, wanted, queue, current, filler, obs, start, records,
+              shortest, plan_new, on_episode)
+    except KeyboardInterrupt:
+        if not allow_interrupt:
+            raise
+        print(f"\ninterrupted: keeping the {len(records)} finished episodes")
+    return [records[s] for s in seeds if s in records]
+
+
+def _loop(env, drive, extra, wanted, queue, current, filler, obs, start, records, shortest,
+          plan_new, on_episode):
     while len(records) < len(wanted):
         actions = drive(obs, start)
         obs, _, term, trunc, info = env.step(actions)
@@ -132,4 +146,3 @@ def run_episodes(
         plan_new(np.flatnonzero(done))
         if extra is not None:
             obs = extra(obs)
-    return [records[s] for s in seeds]
