@@ -147,6 +147,45 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_ros(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    try:
+        import rclpy
+
+        from .deploy import ros_node
+    except ImportError as err:
+        print(f"heightnav ros: {err}", file=sys.stderr)
+        return 2
+    rclpy.init(args=["heightnav", "--ros-args", *args.ros_args] if args.ros_args else None)
+    try:
+        if args.mode == "run":
+            rects = arena = None
+            if args.world:
+                world = json.loads(open(args.world).read())
+                rects, arena = np.array(world["rects"]).reshape(-1, 5), world["arena_half"]
+            node = ros_node.PolicyNode(args.policy, args.map, rects, arena)
+            try:
+                ros_node.spin_until(node, lambda: False, args.duration or 1e12)
+            except KeyboardInterrupt:
+                pass
+            lat = np.array(node.latencies) * 1e3
+            if len(lat):
+                print(json.dumps({"steps": len(lat), "latency_ms_median": float(np.median(lat)),
+                                  "latency_ms_p99": float(np.percentile(lat, 99))}))
+        else:
+            node = ros_node.SimBridge(args.scenario, args.seed, args.result, args.world_out)
+            ok = ros_node.spin_until(node, lambda: node.record is not None, args.duration or 600)
+            print(json.dumps(node.record if ok else {"outcome": "no result (timeout)"},
+                             default=float))
+            if not ok:
+                return 1
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
 def _cmd_plot_curve(args: argparse.Namespace) -> int:
     from .eval.plots import plot_learning_curve
 
@@ -260,6 +299,20 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--weights", default=None, help="write a weights-only checkpoint here")
     x.add_argument("--numpy", default=None, help="write the NumPy/numba HEIGHT runtime here")
     x.set_defaults(func=_cmd_export)
+
+    ros = sub.add_parser("ros", help="ROS 2: 'run' the policy node, or a simulator 'bridge'")
+    ros.add_argument("mode", choices=["run", "bridge"])
+    ros.add_argument("--policy", default=None, help="run: checkpoint")
+    ros.add_argument("--map", default=None, help="run: map_server YAML of the environment")
+    ros.add_argument("--world", default=None, help="run: world JSON written by the bridge")
+    ros.add_argument("--scenario", default="train", help="bridge: scenario")
+    ros.add_argument("--seed", type=int, default=0, help="bridge: episode seed")
+    ros.add_argument("--world-out", default=None, help="bridge: write the static map here")
+    ros.add_argument("--result", default=None, help="bridge: write the episode record here")
+    ros.add_argument("--duration", type=float, default=None, help="stop after this many s")
+    ros.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
+                     help="passed to rclpy (e.g. -p stale_timeout:=0.3)")
+    ros.set_defaults(func=_cmd_ros)
 
     c = sub.add_parser("plot-curve", help="plot a training run's learning curve")
     c.add_argument("run", help="run folder or its progress.csv")

@@ -1,0 +1,147 @@
+"""ROS 2: closed loop through real ROS (bridge + policy node processes), safety rules,
+message conversion. Needs the [ros] extra; skipped without it."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+
+from heightnav.config import load_scenario  # noqa: E402
+from heightnav.deploy.controller import ActionIntegrator, cmd_to_action, run_in_process  # noqa: E402
+from heightnav.deploy.ros_node import PolicyNode, set_yaw, yaw_of  # noqa: E402
+from heightnav.rl.checkpoint import shipped_checkpoint  # noqa: E402
+
+CKPT = shipped_checkpoint("height")
+needs_ckpt = pytest.mark.skipif(CKPT is None, reason="no shipped HEIGHT checkpoint")
+
+
+def test_yaw_round_trip_and_command_to_action():
+    q = Pose().orientation
+    for yaw in np.linspace(-3.1, 3.1, 13):
+        set_yaw(q, yaw)
+        assert yaw_of(q) == pytest.approx(yaw, abs=1e-12)
+    cfg = load_scenario("train")
+    integ = ActionIntegrator(cfg)
+    rng = np.random.default_rng(0)
+    for a in rng.integers(0, 9, 200):
+        v, w = integ.v, integ.w
+        nv, nw = integ.apply(int(a))
+        b = cmd_to_action(nv, nw, v, w, cfg)
+        again = ActionIntegrator(cfg)
+        again.v, again.w = v, w
+        assert again.apply(b) == (nv, nw)  # the bridge recovers an equivalent action
+
+
+@pytest.fixture()
+def node():
+    os.environ["ROS_DOMAIN_ID"] = "91"
+    rclpy.init()
+    env_rects = np.array([[3.0, 3.0, 0.5, 0.5, 0.0]])
+    n = PolicyNode(str(CKPT), rects=env_rects, arena_half=6.0)
+    sent = []
+    n._publish = lambda v, w: sent.append((v, w))
+    n.sent = sent
+    yield n
+    n.destroy_node()
+    rclpy.shutdown()
+
+
+def _odom(x, y, yaw, frame="map", t=0.0):
+    m = Odometry()
+    m.header.frame_id = frame
+    m.header.stamp.sec, m.header.stamp.nanosec = int(t), int((t - int(t)) * 1e9)
+    m.pose.pose.position.x, m.pose.pose.position.y = x, y
+    set_yaw(m.pose.pose.orientation, yaw)
+    return m
+
+
+def _people(points, frame="map", t=0.0):
+    m = PoseArray()
+    m.header.frame_id = frame
+    m.header.stamp.sec, m.header.stamp.nanosec = int(t), int((t - int(t)) * 1e9)
+    for x, y in points:
+        p = Pose()
+        p.position.x, p.position.y = x, y
+        m.poses.append(p)
+    return m
+
+
+def _goal(x, y, frame="map"):
+    m = PoseStamped()
+    m.header.frame_id = frame
+    m.pose.position.x, m.pose.position.y = x, y
+    return m
+
+
+@needs_ckpt
+def test_safety_rules(node):
+    # no goal: stand still
+    node.on_odom(_odom(0.0, 0.0, 0.0))
+    node.on_people(_people([(2.0, 0.0)]))
+    assert node.sent[-1] == (0.0, 0.0)
+    # a goal: the policy drives (first action changes v or w by one step at most)
+    node.on_goal(_goal(-4.0, -4.0))
+    node.on_people(_people([(2.0, 0.0)]))
+    v, w = node.sent[-1]
+    assert abs(v) <= 0.05 + 1e-9 and abs(w) <= 0.1 + 1e-9
+    # malformed messages are rejected without a crash
+    before = node.odom
+    node.on_odom(_odom(float("nan"), 0.0, 0.0))
+    node.on_odom(_odom(1.0, 1.0, 0.0, frame="odom"))
+    assert node.odom == before
+    node.on_goal(_goal(float("nan"), 1.0))
+    assert node.goal == (-4.0, -4.0)
+    node.on_people(_people([(float("nan"), 1.0), (1.0, 2.0)]))  # NaN detection dropped
+    # stale odometry: zero velocity
+    node.odom = (0.0, 0.0, 0.0, time.monotonic() - 5.0)
+    node.watchdog()
+    assert node.sent[-1] == (0.0, 0.0) and node.ctrl.integrator.v == 0.0
+    # stale detections likewise
+    node.on_odom(_odom(0.0, 0.0, 0.0))
+    node.people_stamp = time.monotonic() - 5.0
+    node.watchdog()
+    assert node.sent[-1] == (0.0, 0.0)
+    # goal reached: stop
+    node.on_odom(_odom(-3.95, -4.0, 0.0))
+    node.on_people(_people([]))
+    assert node.reached and node.sent[-1] == (0.0, 0.0)
+
+
+@needs_ckpt
+def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path):
+    seed = next(s for s in range(20) if run_in_process(str(CKPT), "train", s)["outcome"]
+                == "success")
+    expected = run_in_process(str(CKPT), "train", seed)
+    env = {**os.environ, "ROS_DOMAIN_ID": str(40 + os.getpid() % 100)}
+    world, result = tmp_path / "world.json", tmp_path / "result.json"
+    cli = [sys.executable, "-m", "heightnav.cli", "ros"]
+    bridge = subprocess.Popen([*cli, "bridge", "--seed", str(seed), "--world-out", str(world),
+                               "--result", str(result), "--duration", "120"], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 60
+    while not world.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    node = subprocess.Popen([*cli, "run", "--policy", str(CKPT), "--world", str(world),
+                             "--duration", "120"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        bridge_out, _ = bridge.communicate(timeout=150)
+    finally:
+        node.terminate()
+        node_out, _ = node.communicate(timeout=30)
+    print(bridge_out[-2000:], node_out[-2000:])
+    assert bridge.returncode == 0, bridge_out
+    record = json.loads(result.read_text())
+    assert record["outcome"] == "success" == expected["outcome"]
+    assert record["steps"] == expected["steps"]
+    assert math.isclose(record["path_length"], expected["path_length"], rel_tol=1e-9)
