@@ -77,22 +77,16 @@ def bench_sim(scenario: str, batch_sizes: list[int], env_steps: int, reference: 
 
 
 def policy_inputs(net, scenario: str, batch: int, seed: int = 0) -> dict:
-    """A real batch of observations for ``net`` (sensors it needs switched on). Keys no
-    simulator sensor provides yet (A* ``waypoints``, pure-pursuit ``subgoal``) are filled
-    with points between the robot and its goal."""
+    """A real batch of observations for ``net`` (every sensor on, and the A* waypoints /
+    pure-pursuit sub-goal the planners make for the networks that read them)."""
     import torch
 
+    from .policies.astar import PlannerInputs
     from .sim.env import BatchedNavEnv
 
     env = BatchedNavEnv(scenario, num_envs=batch, overrides={**ALL_SENSORS})
     obs, _ = env.reset(seed=seed)
-    robot = obs["robot"]
-    if "waypoints" in net.obs_keys:
-        f = np.linspace(1 / 6, 1.0, 6)[None, :, None]
-        start, goal = robot[:, None, 0:2], robot[:, None, 2:4]
-        obs["waypoints"] = (start + f * (goal - start)).astype(np.float32)
-    if "subgoal" in net.obs_keys:
-        obs["subgoal"] = (0.5 * (robot[:, 0:2] + robot[:, 2:4])).astype(np.float32)
+    obs = PlannerInputs(env, net.obs_keys)(obs)
     return {k: torch.from_numpy(np.ascontiguousarray(obs[k])) for k in net.obs_keys}
 
 

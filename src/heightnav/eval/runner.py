@@ -109,40 +109,34 @@ def run_episodes(
     start = np.ones(num_envs, np.bool_)
     records: dict[int, dict[str, Any]] = {}
     try:
-        _loop(env, drive, extra, wanted, queue, current, filler, obs, start, records,
-              shortest, plan_new, on_episode)
+        while len(records) < len(wanted):
+            actions = drive(obs, start)
+            obs, _, term, trunc, info = env.step(actions)
+            done = term | trunc
+            start = done.copy()
+            if not done.any():
+                if extra is not None:
+                    obs = extra(obs)
+                continue
+            for rec in info["episodes"]:
+                if rec["seed"] in wanted and rec["seed"] not in records:
+                    if rec["seed"] in shortest:
+                        rec["shortest_path"] = shortest[rec["seed"]]
+                    records[rec["seed"]] = rec
+                    if on_episode is not None:
+                        on_episode(rec)
+            for b in np.flatnonzero(done):
+                if queue:
+                    current[b] = queue.pop(0)
+                else:
+                    current[b] = filler
+                    filler += 1
+            obs = env.reset_envs(done, current)
+            plan_new(np.flatnonzero(done))
+            if extra is not None:
+                obs = extra(obs)
     except KeyboardInterrupt:
         if not allow_interrupt:
             raise
         print(f"\ninterrupted: keeping the {len(records)} finished episodes")
     return [records[s] for s in seeds if s in records]
-
-
-def _loop(env, drive, extra, wanted, queue, current, filler, obs, start, records, shortest,
-          plan_new, on_episode):
-    while len(records) < len(wanted):
-        actions = drive(obs, start)
-        obs, _, term, trunc, info = env.step(actions)
-        done = term | trunc
-        start = done.copy()
-        if not done.any():
-            if extra is not None:
-                obs = extra(obs)
-            continue
-        for rec in info["episodes"]:
-            if rec["seed"] in wanted and rec["seed"] not in records:
-                if rec["seed"] in shortest:
-                    rec["shortest_path"] = shortest[rec["seed"]]
-                records[rec["seed"]] = rec
-                if on_episode is not None:
-                    on_episode(rec)
-        for b in np.flatnonzero(done):
-            if queue:
-                current[b] = queue.pop(0)
-            else:
-                current[b] = filler
-                filler += 1
-        obs = env.reset_envs(done, current)
-        plan_new(np.flatnonzero(done))
-        if extra is not None:
-            obs = extra(obs)

@@ -250,7 +250,7 @@ class AStarPurePursuit:
         self.turn_time = float(turn_time)
         self.v_max, self.w_max = cfg.robot.max_speed, cfg.robot.max_rotation
         self.dv, self.dw = cfg.robot.delta_speed, cfg.robot.delta_rotation
-        self._paths: dict[int, tuple[int, tuple, np.ndarray]] = {}
+        self._paths: dict[int, tuple[tuple, np.ndarray]] = {}
 
     def bind(self, env: Any) -> None:
         self.env = env
@@ -261,13 +261,13 @@ class AStarPurePursuit:
         s = self.env.state
         key = (int(s.seed[b]), float(s.goal[b, -1, 0]), float(s.goal[b, -1, 1]))
         cached = self._paths.get(b)
-        if cached is None or cached[1] != key:
+        if cached is None or cached[0] != key:
             robot = s.pos[b, -1]
             goal = s.goal[b, -1]
             res = self.grid.plan(s.rects[b], int(s.n_rects[b]), tuple(robot), tuple(goal))
             pts = res.points if res.found else np.stack([robot, goal])
-            self._paths[b] = (b, key, pts)
-        return self._paths[b][2]
+            self._paths[b] = (key, pts)
+        return self._paths[b][1]
 
     def waypoints(self, count: int = 6) -> np.ndarray:
         return np.stack([waypoints(self.path(b), count) for b in range(self.env.num_envs)])
