@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from heightnav.deploy.maps import (
+from heightnav.sim.geometry import rect_signed_distance
+from heightnav.sim.maps import (
     MapError,
     OccupancyMap,
     clean_occupancy,
@@ -11,7 +12,6 @@ from heightnav.deploy.maps import (
     occupancy_to_rects,
     save_map,
 )
-from heightnav.sim.geometry import rect_signed_distance
 
 
 def _hallway(rows=40, cols=60):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -141,8 +142,14 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
         net, scenario = load_policy(args.checkpoint)
         print(export_height(net, args.numpy, scenario.to_dict()))
-    if not (args.weights or args.numpy):
-        print("heightnav export: give --weights and/or --numpy", file=sys.stderr)
+    if args.format:
+        from .deploy.graph import export_graph
+
+        suffix = ".onnx" if args.format == "onnx" else ".ts"
+        out = args.out or str(Path(args.checkpoint).with_suffix(suffix))
+        print(export_graph(args.checkpoint, out, args.format))
+    if not (args.weights or args.numpy or args.format):
+        print("heightnav export: give --format, --weights and/or --numpy", file=sys.stderr)
         return 2
     return 0
 
@@ -294,15 +301,21 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", default=None, help="folder for table.md/.csv/.tex and rates.png")
     rp.set_defaults(func=_cmd_report)
 
-    x = sub.add_parser("export", help="weights-only checkpoint and/or NumPy runtime (.npz)")
+    x = sub.add_parser("export", help="ONNX / TorchScript graph, weights-only checkpoint, "
+                       "NumPy runtime (.npz)")
     x.add_argument("checkpoint")
+    x.add_argument("--format", choices=["onnx", "torchscript"], default=None,
+                   help="export one recurrent step, GRU state as explicit input/output")
+    x.add_argument("--out", default=None, help="--format: output file (default: next to "
+                   "the checkpoint, .onnx or .ts)")
     x.add_argument("--weights", default=None, help="write a weights-only checkpoint here")
     x.add_argument("--numpy", default=None, help="write the NumPy/numba HEIGHT runtime here")
     x.set_defaults(func=_cmd_export)
 
     ros = sub.add_parser("ros", help="ROS 2: 'run' the policy node, or a simulator 'bridge'")
     ros.add_argument("mode", choices=["run", "bridge"])
-    ros.add_argument("--policy", default=None, help="run: checkpoint")
+    ros.add_argument("--policy", default=None,
+                     help="run: checkpoint, or an exported .onnx / .ts policy")
     ros.add_argument("--map", default=None, help="run: map_server YAML of the environment")
     ros.add_argument("--world", default=None, help="run: world JSON written by the bridge")
     ros.add_argument("--scenario", default="train", help="bridge: scenario")

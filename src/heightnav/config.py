@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
@@ -201,6 +202,25 @@ class RewardConfig:
 
 
 @dataclass
+class MapConfig:
+    file: str = ""
+    """'' (the random arena of the paper), a shipped map's name (``hallway``, ``lounge``)
+    or a path to a map_server YAML (image + resolution + origin), relative to the scenario
+    file. With a map, the arena is the map padded to a square and ``world.arena_size`` is
+    derived from it."""
+    min_blob_cells: int = 0
+    """Clean-up: occupied blobs (8-connected) with fewer cells are dropped as specks."""
+    robot_start_regions: list[list[float]] = field(default_factory=list)
+    """Boxes ``[x_min, y_min, x_max, y_max]`` (map frame, m) the robot starts in; empty:
+    anywhere free."""
+    robot_goal_regions: list[list[float]] = field(default_factory=list)
+    """Boxes the robot's goal is drawn from; empty: at goal_dist_min..max from the start."""
+    human_regions: list[list[float]] = field(default_factory=list)
+    """Boxes humans start in and walk between (each new goal: a point in one of them);
+    empty: circle crossing and uniform goals as in the random arena."""
+
+
+@dataclass
 class ScenarioConfig:
     name: str = "train"
     """Name of the scenario."""
@@ -210,6 +230,7 @@ class ScenarioConfig:
     robot: RobotConfig = field(default_factory=RobotConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
+    map: MapConfig = field(default_factory=MapConfig)
 
     # ---- derived sizes (not settings) -------------------------------------------------
     @property
@@ -225,8 +246,23 @@ class ScenarioConfig:
     def max_obstacle_circles(self) -> int:
         if self.sensors.max_obstacle_circles:
             return self.sensors.max_obstacle_circles
-        per_side = math.ceil(self.obstacles.size_max / self.sensors.obstacle_circle_spacing) + 1
-        return self.obstacles.count_max * 4 * per_side
+        spacing = self.sensors.obstacle_circle_spacing
+        per_side = math.ceil(self.obstacles.size_max / spacing) + 1
+        fixed = sum(2 * (math.ceil(2 * r[2] / spacing) + math.ceil(2 * r[3] / spacing))
+                    for r in self.map_layout().rects)
+        return self.obstacles.count_max * 4 * per_side + fixed
+
+    @property
+    def max_obstacles(self) -> int:
+        """Rectangles an episode can hold: the map's plus the random ones."""
+        return len(self.map_layout().rects) + self.obstacles.count_max
+
+    def map_layout(self):
+        """The map's obstacles and regions in the simulator frame
+        (:func:`heightnav.sim.maps.scenario_layout`)."""
+        from .sim.maps import scenario_layout
+
+        return scenario_layout(self)
 
     def validate(self) -> ScenarioConfig:
         _validate(self)
@@ -340,6 +376,7 @@ def load_scenario(
     ``overrides`` is a mapping ``{"humans.count_max": 12}`` or a list of
     ``"humans.count_max=12"`` strings.
     """
+    base_dir: Path | None = None
     if isinstance(name_or_path, ScenarioConfig):
         data = name_or_path.to_dict()
     else:
@@ -357,8 +394,16 @@ def load_scenario(
         except yaml.YAMLError as err:
             raise ConfigError(f"scenario file {str(path)!r}: invalid YAML: {err}") from None
         data.setdefault("name", path.stem)
+        base_dir = path.parent
     _apply_overrides(data, overrides)
-    return _from_dict(ScenarioConfig, data, "").validate()
+    cfg = _from_dict(ScenarioConfig, data, "")
+    if cfg.map.file:
+        from .sim.maps import MAP_DIR, resolve_map_file
+
+        resolved = resolve_map_file(cfg.map.file, base_dir)
+        # shipped maps stay a bare name, so saved configs work on any machine
+        cfg.map.file = resolved.stem if resolved.parent == MAP_DIR else str(resolved)
+    return cfg.validate()
 
 
 # ---------------------------------------------------------------------------------------
@@ -456,10 +501,13 @@ def _validate(cfg: ScenarioConfig) -> None:
         _check(s.max_humans >= h.count_max, "sensors.max_humans", s.max_humans,
                f"smaller than humans.count_max={h.count_max}: humans would be dropped")
 
+    if cfg.map.file:
+        _validate_map(cfg)
     # geometry: does everything fit?
     half = w.arena_size / 2
-    _check(h.circle_radius + h.circle_noise + h.radius < half, "humans.circle_radius",
-           h.circle_radius, f"circle (plus noise and radius) does not fit in the arena "
+    circle_fits = h.circle_radius + h.circle_noise + h.radius < half
+    _check(bool(cfg.map.human_regions) or circle_fits, "humans.circle_radius", h.circle_radius,
+           f"circle (plus noise and radius) does not fit in the arena "
            f"(world.arena_size={w.arena_size})")
     inner = w.arena_size - 2 * r.radius
     _check(r.goal_dist_min < inner * math.sqrt(2), "world.arena_size", w.arena_size,
@@ -473,6 +521,48 @@ def _validate(cfg: ScenarioConfig) -> None:
     body = (2 * h.radius) ** 2
     _check(h.count_max * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,
            f"more humans than can be placed in a {w.arena_size} m arena")
+
+
+def _validate_map(cfg: ScenarioConfig) -> None:
+    """Load the map (cached), derive the arena from it, check the regions."""
+    from .sim.maps import MapError, resolve_map_file
+
+    m = cfg.map
+    path = resolve_map_file(m.file)
+    if not path.exists():
+        from .sim.maps import shipped_maps
+
+        raise ConfigError(f"map.file={m.file!r}: no such map file (shipped maps: "
+                          f"{', '.join(shipped_maps())})")
+    _check(m.min_blob_cells >= 0, "map.min_blob_cells", m.min_blob_cells, "must be >= 0")
+    for key in ("robot_start_regions", "robot_goal_regions", "human_regions"):
+        for i, box in enumerate(getattr(m, key)):
+            name = f"map.{key}[{i}]"
+            _check(len(box) == 4 and all(isinstance(v, (int, float)) for v in box), name, box,
+                   "expected [x_min, y_min, x_max, y_max]")
+            _check(box[0] < box[2] and box[1] < box[3], name, box, "min >= max")
+    _check(bool(m.robot_goal_regions) <= bool(m.robot_start_regions), "map.robot_goal_regions",
+           m.robot_goal_regions, "goal regions need map.robot_start_regions too")
+    try:
+        layout = cfg.map_layout()
+    except MapError as err:
+        raise ConfigError(f"map.file={m.file!r}: {err}") from None
+    cfg.world.arena_size = float(layout.arena_size)
+    half = layout.arena_size / 2
+    for key, boxes in (("robot_start_regions", layout.robot_start),
+                       ("robot_goal_regions", layout.robot_goal),
+                       ("human_regions", layout.human_regions)):
+        for i, box in enumerate(boxes):
+            _check(bool((abs(box) < half).all()), f"map.{key}[{i}]", getattr(m, key)[i],
+                   "outside the map")
+    if len(layout.robot_goal):
+        # farthest and nearest corner pairs bound the start-goal distances on offer
+        s_pts = layout.robot_start[:, [[0, 1], [2, 1], [0, 3], [2, 3]]].reshape(-1, 2)
+        g_pts = layout.robot_goal[:, [[0, 1], [2, 1], [0, 3], [2, 3]]].reshape(-1, 2)
+        far = np.linalg.norm(s_pts[:, None] - g_pts[None], axis=2).max()
+        r = cfg.robot
+        _check(far >= r.goal_dist_min, "robot.goal_dist_min", r.goal_dist_min,
+               f"no start/goal region pair is that far apart (at most {far:.2f} m)")
 
 
 # ---------------------------------------------------------------------------------------

@@ -33,12 +33,25 @@ class ActionIntegrator:
         self.v = self.w = 0.0
 
 
+GRAPH_SUFFIXES = (".onnx", ".ts", ".torchscript")
+
+
 def load_runtime(policy: str):
     """(act(obs, state, start) -> (action, state), initial state, scenario) for a
-    checkpoint: the NumPy runtime for HEIGHT networks, torch for the others."""
+    policy file: an exported graph (.onnx via onnxruntime, .ts TorchScript), or a
+    checkpoint (the NumPy runtime for HEIGHT networks, torch for the others)."""
     from ..policies.height import HeightNet
     from ..rl.checkpoint import load_policy
 
+    if str(policy).endswith(GRAPH_SUFFIXES):
+        from .graph import GraphPolicy
+
+        graph = GraphPolicy(policy)
+
+        def act_graph(obs, state, start):
+            a, s = graph.act(obs, state, np.array([start]))
+            return int(a[0]), s
+        return act_graph, graph.initial_state(1), graph.scenario
     net, scenario = load_policy(policy)
     if isinstance(net, HeightNet):
         import tempfile

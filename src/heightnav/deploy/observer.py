@@ -3,7 +3,7 @@
 On the robot the inputs are a localized pose on a pre-built map, the velocity command
 being executed, a goal and people detections (positions, e.g. DR-SPAAM's PoseArray).
 :class:`DeployObserver` writes them into a one-env simulator state whose obstacles are
-the map's rectangles (:mod:`heightnav.deploy.maps`) and runs ``sim.sensors.observe`` on
+the map's rectangles (:mod:`heightnav.sim.maps`) and runs ``sim.sensors.observe`` on
 it: the same raycaster ("artificial point cloud" from the map at the pose), the same
 frames, sorting, padding and mask as in training. The detector has already decided who
 is visible, so occlusion is off; the policy's field of view and range limits still
@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..config import ScenarioConfig
+from ..config import MapConfig, ScenarioConfig
 from ..sim.geometry import ray_table
 from ..sim.sensors import observe
 from ..sim.state import allocate_state, make_params
@@ -87,6 +87,7 @@ class DeployObserver:
                                           count_max=max(1, len(rects))),
             sensors=dataclasses.replace(scenario.sensors, occlusion=False, max_humans=m,
                                         position_noise_std=0.0, velocity_noise_std=0.0),
+            map=MapConfig(),  # the map's obstacles are ``rects``, in the map frame
         )
         self.cfg = cfg
         self.max_humans = m

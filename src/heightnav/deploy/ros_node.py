@@ -65,7 +65,7 @@ class PolicyNode(Node):
         self.watchdog_hz = float(p("watchdog_rate", 10.0).value)
         topics = {k: p(f"{k}_topic", k).value for k in ("odom", "people", "goal", "cmd_vel")}
         if rects is None:
-            from .maps import clean_occupancy, load_map, occupancy_to_rects
+            from ..sim.maps import clean_occupancy, load_map, occupancy_to_rects
 
             if map_yaml is None:
                 raise ValueError("the policy node needs a map (--map) or a world (--world)")

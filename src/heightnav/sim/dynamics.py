@@ -111,8 +111,9 @@ def _robot_motion(S, P, b, action):
 
 
 @njit(cache=True)
-def step_dynamics(S, P, actions, new_vel, rewards, terminated, truncated):
-    """Advance every env by one step; ``actions`` (B,) int in [0, 9)."""
+def step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated):
+    """Advance every env by one step; ``actions`` (B,) int in [0, 9); ``L`` the map
+    layout (new human goals come from its regions)."""
     n_env = S.pos.shape[0]
     H = S.pos.shape[1] - 1
     dt = P.time_step
@@ -244,11 +245,11 @@ def step_dynamics(S, P, actions, new_vel, rewards, terminated, truncated):
             gx = S.goal[b, i, 0] - S.pos[b, i, 0]
             gy = S.goal[b, i, 1] - S.pos[b, i, 1]
             if gx * gx + gy * gy < P.goal_tolerance * P.goal_tolerance:
-                random_human_goal(S, P, b, i)
+                random_human_goal(S, P, L, b, i)
             elif check:
                 mean = 0.0
                 for k in range(window):
                     mean += S.speed_hist[b, i, k]
                 if mean / window < P.stuck_speed:
-                    random_human_goal(S, P, b, i)
+                    random_human_goal(S, P, L, b, i)
                     S.speed_hist[b, i, :] = P.stuck_speed  # give the new goal a window

@@ -74,7 +74,7 @@ def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], 
         shapes["obstacle_circles"] = ((c, 2), np.float32)
         shapes["obstacle_circle_mask"] = ((c,), np.bool_)
     if s.obstacle_edges:
-        v = 4 * cfg.obstacles.count_max + 4
+        v = 4 * cfg.max_obstacles + 4
         shapes["obstacle_edges"] = ((v, 4), np.float32)
         shapes["obstacle_edge_mask"] = ((v,), np.bool_)
     if s.occupancy_grid:
@@ -98,6 +98,8 @@ class BatchedNavEnv:
         self.num_envs = int(num_envs)
         self.autoreset = autoreset
         self.params = make_params(self.cfg)
+        self.layout = self.cfg.map_layout()
+        """The map's obstacles and regions (empty arrays for the random arena)."""
         self.state: State = allocate_state(self.cfg, self.num_envs)
         self.num_actions = N_ACTIONS
         self.max_humans = self.cfg.humans.count_max
@@ -137,7 +139,7 @@ class BatchedNavEnv:
             seeds = np.arange(b, dtype=np.int64) + int(seed)
             self._next_seed = int(seed) + b
         mask = np.ones(b, np.bool_)
-        reset_envs(self.state, self.params, mask, seeds, seed_state(seeds))
+        reset_envs(self.state, self.params, self.layout, mask, seeds, seed_state(seeds))
         self._observe(mask)
         self._needs_reset = False
         return self._copy_obs(), {"seeds": seeds.copy(), "fallbacks": self.fallbacks()}
@@ -146,7 +148,7 @@ class BatchedNavEnv:
         """Start new episodes only in the envs with ``mask`` (B,) from ``seeds`` (B,)."""
         mask = np.asarray(mask, np.bool_)
         seeds = np.asarray(seeds, np.int64)
-        reset_envs(self.state, self.params, mask, seeds, seed_state(seeds))
+        reset_envs(self.state, self.params, self.layout, mask, seeds, seed_state(seeds))
         self._observe(mask)
         self._needs_reset = False
         return self._copy_obs()
@@ -171,8 +173,8 @@ class BatchedNavEnv:
             raise RuntimeError(
                 f"envs {np.flatnonzero(done_before).tolist()} ended and autoreset is off: "
                 "call reset()")
-        step_dynamics(s, self.params, actions, self._new_vel, self._rewards, self._terminated,
-                      self._truncated)
+        step_dynamics(s, self.params, self.layout, actions, self._new_vel, self._rewards,
+                      self._terminated, self._truncated)
         all_envs = np.ones(self.num_envs, np.bool_)
         self._observe(all_envs)
         done = self._terminated | self._truncated
@@ -190,7 +192,7 @@ class BatchedNavEnv:
                 seeds = s.seed.copy()
                 seeds[idx] = self._next_seed + np.arange(len(idx))
                 self._next_seed += len(idx)
-                reset_envs(s, self.params, done, seeds, seed_state(seeds))
+                reset_envs(s, self.params, self.layout, done, seeds, seed_state(seeds))
                 self._observe(done)
         return (self._copy_obs(), self._rewards.copy(), self._terminated.copy(),
                 self._truncated.copy(), info)

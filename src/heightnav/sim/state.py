@@ -192,7 +192,7 @@ class State(NamedTuple):
 def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
     n_h = cfg.humans.count_max
     n_a = n_h + 1
-    n_o = cfg.obstacles.count_max
+    n_o = cfg.max_obstacles
     n_v = 4 * n_o + 4
     b = n_envs
     return State(

@@ -43,12 +43,14 @@ def _rects_separated(a, b, gap):
 
 
 @njit(cache=True)
-def _place_obstacles(S, P, b):
+def _place_obstacles(S, P, L, b):
+    """The map's rectangles (if any), then the random ones, clear of all placed."""
     rng = S.rng
     n_want = randint(rng, b, P.obstacle_min, P.obstacle_max)
     rects = S.rects[b]
     gap = P.min_gap
-    n = 0
+    n = L.rects.shape[0]
+    rects[:n] = L.rects
     cand = np.zeros(5)
     for _ in range(n_want):
         placed = False
@@ -121,7 +123,17 @@ def is_free(S, P, b, x, y, radius):
 
 
 @njit(cache=True)
-def _place_robot(S, P, b):
+def _in_region(S, b, regions, lim):
+    """A uniform point in a uniformly chosen box of ``regions`` (R, 4), kept inside
+    +-lim."""
+    box = regions[randint(S.rng, b, 0, regions.shape[0] - 1)]
+    x = uniform_range(S.rng, b, max(-lim, box[0]), min(lim, box[2]))
+    y = uniform_range(S.rng, b, max(-lim, box[1]), min(lim, box[3]))
+    return x, y
+
+
+@njit(cache=True)
+def _place_robot(S, P, L, b):
     rng = S.rng
     H = S.pos.shape[1] - 1
     rr = P.robot_radius
@@ -132,14 +144,23 @@ def _place_robot(S, P, b):
     t = 0
     while t < tries or (best < 0 and t < 10 * tries):
         t += 1
-        x0 = uniform_range(rng, b, -lim, lim)
-        y0 = uniform_range(rng, b, -lim, lim)
+        if L.robot_start.shape[0] > 0:
+            x0, y0 = _in_region(S, b, L.robot_start, lim)
+        else:
+            x0 = uniform_range(rng, b, -lim, lim)
+            y0 = uniform_range(rng, b, -lim, lim)
         if not is_free(S, P, b, x0, y0, rr + 0.25):
             continue
-        dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)
-        ang = uniform_range(rng, b, -math.pi, math.pi)
-        x1 = x0 + dist * math.cos(ang)
-        y1 = y0 + dist * math.sin(ang)
+        if L.robot_goal.shape[0] > 0:
+            x1, y1 = _in_region(S, b, L.robot_goal, lim)
+            dist = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
+            if dist < P.goal_dist_min or dist > P.goal_dist_max:
+                continue
+        else:
+            dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)
+            ang = uniform_range(rng, b, -math.pi, math.pi)
+            x1 = x0 + dist * math.cos(ang)
+            y1 = y0 + dist * math.sin(ang)
         if not is_free(S, P, b, x1, y1, rr + 0.25):
             continue
         crossed = 0
@@ -183,13 +204,17 @@ def _clear_of_agents(S, P, b, x, y, n_placed):
 
 
 @njit(cache=True)
-def random_human_goal(S, P, b, i):
-    """A new uniformly random free goal for human i; mirrored position as fallback."""
+def random_human_goal(S, P, L, b, i):
+    """A new free goal for human i: uniform in the arena, or in one of the map's human
+    regions; the mirrored position as fallback."""
     hr = P.human_radius
     lim = P.half - hr - _CLEAR
     for _t in range(P.human_tries):
-        x = uniform_range(S.rng, b, -lim, lim)
-        y = uniform_range(S.rng, b, -lim, lim)
+        if L.human_regions.shape[0] > 0:
+            x, y = _in_region(S, b, L.human_regions, lim)
+        else:
+            x = uniform_range(S.rng, b, -lim, lim)
+            y = uniform_range(S.rng, b, -lim, lim)
         if is_free(S, P, b, x, y, hr):
             S.goal[b, i, 0] = x
             S.goal[b, i, 1] = y
@@ -200,7 +225,7 @@ def random_human_goal(S, P, b, i):
 
 
 @njit(cache=True)
-def _place_humans(S, P, b):
+def _place_humans(S, P, L, b):
     rng = S.rng
     H = S.pos.shape[1] - 1
     hr = P.human_radius
@@ -212,7 +237,10 @@ def _place_humans(S, P, b):
         dynamic = k < n_h - n_static
         placed = False
         for _t in range(P.human_tries):
-            if dynamic:
+            if L.human_regions.shape[0] > 0:
+                x, y = _in_region(S, b, L.human_regions, lim)
+                ang = 0.0
+            elif dynamic:
                 ang = uniform_range(rng, b, -math.pi, math.pi)
                 x = P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
                                                                      P.circle_noise)
@@ -235,16 +263,19 @@ def _place_humans(S, P, b):
             S.compute[b, n] = True
             S.max_speed[b, n] = uniform_range(rng, b, P.speed_min, P.speed_max)
             S.reactive[b, n] = uniform(rng, b) < P.reactive_fraction
-            # circle crossing: goal opposite the start; random free goal if blocked
-            gx = -P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
-                                                                   P.circle_noise)
-            gy = -P.circle_radius * math.sin(ang) + uniform_range(rng, b, -P.circle_noise,
-                                                                   P.circle_noise)
-            if is_free(S, P, b, gx, gy, hr):
-                S.goal[b, n, 0] = gx
-                S.goal[b, n, 1] = gy
+            if L.human_regions.shape[0] > 0:
+                random_human_goal(S, P, L, b, n)
             else:
-                random_human_goal(S, P, b, n)
+                # circle crossing: goal opposite the start; random free goal if blocked
+                gx = -P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
+                                                                       P.circle_noise)
+                gy = -P.circle_radius * math.sin(ang) + uniform_range(rng, b, -P.circle_noise,
+                                                                       P.circle_noise)
+                if is_free(S, P, b, gx, gy, hr):
+                    S.goal[b, n, 0] = gx
+                    S.goal[b, n, 1] = gy
+                else:
+                    random_human_goal(S, P, L, b, n)
         else:
             S.goal[b, n, 0] = x
             S.goal[b, n, 1] = y
@@ -255,8 +286,9 @@ def _place_humans(S, P, b):
 
 
 @njit(cache=True)
-def reset_envs(S, P, mask, seeds, seed_rng):
-    """Start a new episode in every env b with ``mask[b]`` from ``seeds[b]``.
+def reset_envs(S, P, L, mask, seeds, seed_rng):
+    """Start a new episode in every env b with ``mask[b]`` from ``seeds[b]``; ``L`` is
+    the scenario's :class:`~heightnav.sim.maps.MapLayout` (empty for the random arena).
 
     ``seed_rng`` holds the scrambled seeds (see :func:`heightnav.sim.rng.seed_state`).
     """
@@ -279,10 +311,10 @@ def reset_envs(S, P, mask, seeds, seed_rng):
         S.speed_hist[b] = 0.0
         S.rects[b] = 0.0
         S.fallbacks[b] = 0
-        _place_obstacles(S, P, b)
+        _place_obstacles(S, P, L, b)
         _build_edges(S, P, b)
-        _place_robot(S, P, b)
-        _place_humans(S, P, b)
+        _place_robot(S, P, L, b)
+        _place_humans(S, P, L, b)
         # the robot as an ORCA agent, seen by reactive humans only
         S.active[b, H] = True
         S.radius[b, H] = P.robot_radius + P.safety_margin

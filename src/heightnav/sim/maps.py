@@ -1,4 +1,4 @@
-"""ROS map_server maps -> heightnav obstacles.
+"""ROS map_server maps -> heightnav obstacles, and the layout of map-based scenarios.
 
 A map is a YAML file (``image``, ``resolution``, ``origin``, ``occupied_thresh``,
 ``free_thresh``, ``negate``, ``mode``) plus a PGM/PNG image, as written by
@@ -12,7 +12,9 @@ ORCA polygons use (``(cx, cy, half_w, half_h, angle)`` rows).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import yaml
@@ -141,6 +143,7 @@ def save_map(occupied: np.ndarray, resolution: float, origin: tuple[float, float
     import imageio.v2 as imageio
 
     yaml_path = Path(yaml_path)
+    yaml_path.parent.mkdir(parents=True, exist_ok=True)
     image = yaml_path.with_suffix(".pgm")
     pixels = np.where(occupied[::-1], 0, 254).astype(np.uint8)
     imageio.imwrite(image, pixels, format="PGM")
@@ -149,3 +152,82 @@ def save_map(occupied: np.ndarray, resolution: float, origin: tuple[float, float
         "origin": [float(origin[0]), float(origin[1]), 0.0], "negate": 0,
         "occupied_thresh": 0.65, "free_thresh": 0.196, "mode": "trinary"}, sort_keys=False))
     return yaml_path
+
+
+# ---------------------------------------------------------------------------------------
+# map-based scenarios
+
+MAP_DIR = Path(__file__).resolve().parent.parent / "maps"
+"""Maps shipped with heightnav (``hallway.yaml``, ``lounge.yaml``)."""
+
+
+class MapLayout(NamedTuple):
+    """The static part of a map-based scenario, in the simulator frame.
+
+    The simulator's arena is a square centred on the origin; a map is placed in it by
+    padding its grid with occupied cells to a square and shifting it by ``offset``:
+    simulator position = map position - offset.
+    """
+
+    rects: np.ndarray  # (K, 5) obstacles (cx, cy, half_w, half_h, angle)
+    robot_start: np.ndarray  # (R, 4) regions x_min, y_min, x_max, y_max
+    robot_goal: np.ndarray  # (R, 4)
+    human_regions: np.ndarray  # (R, 4)
+    offset: np.ndarray  # (2,) map frame -> simulator frame: subtract this
+    arena_size: float
+
+
+NO_LAYOUT = MapLayout(np.zeros((0, 5)), np.zeros((0, 4)), np.zeros((0, 4)), np.zeros((0, 4)),
+                      np.zeros(2), 0.0)
+
+
+def shipped_maps() -> list[str]:
+    """Names of the maps shipped with heightnav."""
+    return sorted(p.stem for p in MAP_DIR.glob("*.yaml"))
+
+
+def resolve_map_file(file: str, base_dir: str | Path | None = None) -> Path:
+    """A map as a scenario names it: a shipped map's name without suffix (``hallway``),
+    or a path to a map YAML, absolute or relative to the scenario file's directory."""
+    path = Path(file)
+    if not path.suffix and len(path.parts) == 1:
+        return MAP_DIR / f"{file}.yaml"
+    if path.is_absolute() or base_dir is None:
+        return path.resolve()
+    return (Path(base_dir) / path).resolve()
+
+
+@lru_cache(maxsize=16)
+def _map_rects(path: str, min_blob_cells: int) -> tuple[np.ndarray, np.ndarray, float]:
+    grid = load_map(path)
+    occ = clean_occupancy(grid.occupied, min_blob_cells) if min_blob_cells else grid.occupied
+    rows, cols = occ.shape
+    side = max(rows, cols)
+    # pad to a square of occupied cells, the map in the middle (outside is not navigable)
+    square = np.ones((side, side), bool)
+    r0, c0 = (side - rows) // 2, (side - cols) // 2
+    square[r0:r0 + rows, c0:c0 + cols] = occ
+    res = grid.resolution
+    origin = (grid.origin[0] - c0 * res, grid.origin[1] - r0 * res)
+    offset = np.array([origin[0] + side * res / 2, origin[1] + side * res / 2])
+    padded = OccupancyMap(square, res, (origin[0] - offset[0], origin[1] - offset[1]))
+    rects = occupancy_to_rects(padded)
+    rects.setflags(write=False)
+    offset.setflags(write=False)
+    return rects, offset, side * res
+
+
+def _regions(rows: list[list[float]], offset: np.ndarray) -> np.ndarray:
+    out = np.array(rows, np.float64).reshape(-1, 4)
+    return out - np.concatenate([offset, offset])
+
+
+def scenario_layout(cfg) -> MapLayout:
+    """The :class:`MapLayout` of a scenario (``NO_LAYOUT`` for the random arena)."""
+    m = cfg.map
+    if not m.file:
+        return NO_LAYOUT
+    rects, offset, side = _map_rects(str(resolve_map_file(m.file)), int(m.min_blob_cells))
+    return MapLayout(rects, _regions(m.robot_start_regions, offset),
+                     _regions(m.robot_goal_regions, offset),
+                     _regions(m.human_regions, offset), offset, side)

@@ -1,0 +1,28 @@
+# Map-based: a 2.2 m corridor above a room, joined by one 1.2 m doorway (maps/hallway).
+# The robot drives corridor <-> room or along the corridor; humans walk between the
+# corridor ends and the room. Sensors: the paper's Jackal (120 deg FoV, 1-15 m detection).
+# Everyone is reactive (sees the robot), as people in a real building do; the training
+# arena keeps the paper's 20%, which is what makes it hard.
+# Regions are boxes [x_min, y_min, x_max, y_max] in the map frame (metres).
+name: hallway
+map:
+  file: hallway
+  robot_start_regions:
+    - [0.6, 5.6, 2.2, 7.0]    # corridor, left end
+    - [0.6, 0.6, 2.4, 4.4]    # room, left
+  robot_goal_regions:
+    - [9.8, 5.6, 11.4, 7.0]   # corridor, right end
+    - [9.6, 1.4, 11.4, 4.4]   # room, right
+  human_regions:
+    - [0.6, 5.6, 2.0, 7.0]    # corridor, left end
+    - [10.0, 5.6, 11.4, 7.0]  # corridor, right end
+    - [5.4, 5.6, 6.6, 7.0]    # corridor, at the doorway
+    - [4.8, 2.6, 7.2, 4.4]    # room, below the doorway
+    - [0.6, 0.6, 2.2, 2.0]    # room, lower left
+    - [9.8, 1.4, 11.4, 3.0]   # room, lower right
+humans: {count_min: 4, count_max: 7, static_min: 0, static_max: 1,
+         reactive_fraction: 1.0}
+obstacles: {count_min: 0, count_max: 0}
+robot: {goal_dist_min: 5.0, goal_dist_max: 12.0, min_crossed_obstacles: 0}
+sensors: {detection_fov: 120.0, detection_range_min: 1.0, detection_range_max: 15.0,
+          max_humans: 9}

@@ -1,0 +1,116 @@
+"""ONNX / TorchScript export: the exported step equals the PyTorch policy over a
+recorded episode, runs in the deploy controller, and rejects foreign files."""
+
+import numpy as np
+import pytest
+import torch
+
+from heightnav.deploy.controller import run_in_process
+from heightnav.policies import make, sensor_overrides
+from heightnav.rl.checkpoint import load_policy, save_checkpoint, shipped_checkpoint
+from heightnav.sim.env import BatchedNavEnv
+
+pytest.importorskip("onnxruntime")
+pytest.importorskip("onnxscript")
+
+from heightnav.deploy.graph import GraphPolicy, export_graph  # noqa: E402
+
+
+def _record_episode(net, scenario, seed, max_steps=150):
+    """Observations, states and greedy actions of one episode driven by ``net``."""
+    env = BatchedNavEnv(scenario, 1, autoreset=False)
+    obs, _ = env.reset(seeds=[seed])
+    state = net.initial_state(1)
+    start = torch.ones(1, dtype=torch.bool)
+    steps = []
+    for _ in range(max_steps):
+        o = {k: torch.from_numpy(obs[k].copy()) for k in net.obs_keys}
+        with torch.no_grad():
+            out = net(o, state, start)
+        steps.append(({k: v.numpy() for k, v in o.items()}, bool(start[0]), out))
+        action = out.logits.argmax(-1)
+        state, start = out.state, torch.zeros(1, dtype=torch.bool)
+        obs, _, term, trunc, _ = env.step(action.numpy())
+        if term[0] or trunc[0]:
+            break
+    return steps
+
+
+@pytest.fixture(scope="module")
+def checkpoints(tmp_path_factory):
+    """The shipped HEIGHT checkpoint and a fresh HomoGAT one (another network type)."""
+    tmp = tmp_path_factory.mktemp("graph")
+    torch.manual_seed(1)
+    overrides = sensor_overrides("homogat")
+    from heightnav.config import load_scenario
+
+    scenario = load_scenario("train", overrides)
+    net = make("homogat", scenario=scenario)
+    homogat = save_checkpoint({"config": {"policy": "homogat", "policy_kwargs": {}},
+                               "scenario": scenario.to_dict(), "model": net.state_dict()},
+                              tmp / "homogat.pt")
+    return {"height": shipped_checkpoint(), "homogat": homogat, "tmp": tmp}
+
+
+@pytest.mark.parametrize("fmt", ["onnx", "torchscript"])
+@pytest.mark.parametrize("name", ["height", "homogat"])
+def test_exported_graph_matches_torch_over_an_episode(checkpoints, fmt, name):
+    ckpt = checkpoints[name]
+    out = export_graph(ckpt, checkpoints["tmp"] / f"{name}.{'onnx' if fmt == 'onnx' else 'ts'}",
+                       fmt)
+    graph = GraphPolicy(out)
+    net, scenario = load_policy(ckpt)
+    assert graph.obs_keys == tuple(net.obs_keys)
+    assert graph.scenario.to_dict() == scenario.to_dict()
+    steps = _record_episode(net, scenario, seed=11)
+    assert len(steps) > 20
+    state = graph.initial_state(1)
+    for obs, start, ref in steps:
+        logits, value, state = graph.step(obs, state, start)
+        # the exported model carries its own state forward: errors would accumulate
+        np.testing.assert_allclose(logits, ref.logits.numpy(), rtol=1e-4, atol=1e-4)
+        np.testing.assert_allclose(value, ref.value.numpy(), rtol=1e-4, atol=1e-4)
+        np.testing.assert_allclose(state, ref.state.numpy(), rtol=1e-4, atol=1e-4)
+        assert logits.argmax() == ref.logits.argmax()
+
+
+def test_exported_graph_has_a_dynamic_batch(checkpoints):
+    graph = GraphPolicy(export_graph(checkpoints["height"], checkpoints["tmp"] / "b.onnx"))
+    net, scenario = load_policy(checkpoints["height"])
+    env = BatchedNavEnv(scenario, 7)
+    obs, _ = env.reset(seed=3)
+    state = torch.randn(7, net.hidden_size)
+    start = torch.tensor([True, False] * 3 + [True])
+    with torch.no_grad():
+        ref = net({k: torch.from_numpy(obs[k]) for k in net.obs_keys}, state, start)
+    logits, _, new_state = graph.step(obs, state.numpy(), start.numpy())
+    np.testing.assert_allclose(logits, ref.logits.numpy(), rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(new_state, ref.state.numpy(), rtol=1e-4, atol=1e-4)
+
+
+def test_controller_runs_the_onnx_policy_like_the_checkpoint(checkpoints):
+    """The deploy controller (what the ROS node runs) on the ONNX file drives the same
+    episode as on the checkpoint."""
+    onnx_file = checkpoints["tmp"] / "height.onnx"
+    if not onnx_file.exists():
+        export_graph(checkpoints["height"], onnx_file)
+    _, scenario = load_policy(checkpoints["height"])
+    a = run_in_process(str(checkpoints["height"]), scenario, seed=5)
+    b = run_in_process(str(onnx_file), scenario, seed=5)
+    assert (a["outcome"], a["steps"]) == (b["outcome"], b["steps"])
+    assert b["path_length"] == pytest.approx(a["path_length"], abs=1e-3)
+
+
+def test_graph_policy_rejects_foreign_files(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        GraphPolicy(tmp_path / "missing.onnx")
+    bad = tmp_path / "bad.ts"
+    bad.write_bytes(b"not torchscript")
+    with pytest.raises(ValueError, match="not a TorchScript"):
+        GraphPolicy(bad)
+    plain = tmp_path / "plain.ts"
+    torch.jit.save(torch.jit.script(torch.nn.Linear(2, 2)), str(plain))
+    with pytest.raises(ValueError, match="not a heightnav exported policy"):
+        GraphPolicy(plain)
+    with pytest.raises(ValueError, match="format"):
+        export_graph(shipped_checkpoint(), tmp_path / "x.bin", "tflite")
