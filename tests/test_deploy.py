@@ -45,3 +45,22 @@ def test_export_rejects_other_networks_and_bad_files(tmp_path):
     bad.write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="not a heightnav NumPy policy"):
         NumpyHeightPolicy.load(bad)
+
+
+def test_launch_example_passes_only_parameters_the_node_declares():
+    """examples/ros2/heightnav.launch.py forwards launch arguments as node parameters:
+    each must be one PolicyNode declares (a typo would be silently ignored by ROS)."""
+    import ast
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    launch = ast.parse((root / "examples/ros2/heightnav.launch.py").read_text())
+    params = next(ast.literal_eval(n.value) for n in ast.walk(launch)
+                  if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "PARAMETERS")
+    source = (root / "src/heightnav/deploy/ros_node.py").read_text()
+    node = source[source.index("class PolicyNode"):source.index("class SimBridge")]
+    declared = set(re.findall(r'\bp\("(\w+)"', node))
+    topics = re.search(r'for k in \(([^)]*)\)\}', node).group(1)
+    declared |= {f"{t.strip().strip(chr(34))}_topic" for t in topics.split(",")}
+    assert params and set(params) <= declared, set(params) - declared

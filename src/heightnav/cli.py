@@ -316,7 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
     ros.add_argument("mode", choices=["run", "bridge"])
     ros.add_argument("--policy", default=None,
                      help="run: checkpoint, or an exported .onnx / .ts policy")
-    ros.add_argument("--map", default=None, help="run: map_server YAML of the environment")
+    ros.add_argument("--map", default=None, help="run: map_server YAML of the environment, "
+                     "or a shipped map's name (hallway, lounge)")
     ros.add_argument("--world", default=None, help="run: world JSON written by the bridge")
     ros.add_argument("--scenario", default="train", help="bridge: scenario")
     ros.add_argument("--seed", type=int, default=0, help="bridge: episode seed")

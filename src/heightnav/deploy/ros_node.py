@@ -65,11 +65,11 @@ class PolicyNode(Node):
         self.watchdog_hz = float(p("watchdog_rate", 10.0).value)
         topics = {k: p(f"{k}_topic", k).value for k in ("odom", "people", "goal", "cmd_vel")}
         if rects is None:
-            from ..sim.maps import clean_occupancy, load_map, occupancy_to_rects
+            from ..sim.maps import clean_occupancy, load_map, occupancy_to_rects, resolve_map_file
 
             if map_yaml is None:
                 raise ValueError("the policy node needs a map (--map) or a world (--world)")
-            grid = load_map(map_yaml)
+            grid = load_map(resolve_map_file(map_yaml))  # a path, or a shipped map's name
             rects = occupancy_to_rects(grid, clean_occupancy(grid.occupied, 3))
         self.ctrl = Controller(policy, rects, arena_half)
         self.goal_radius = float(p("goal_radius", self.ctrl.goal_radius).value)
