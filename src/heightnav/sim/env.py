@@ -19,6 +19,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from ..config import ScenarioConfig, load_scenario
 from .dynamics import N_ACTIONS, step_dynamics
@@ -40,8 +41,42 @@ from .state import (
     State,
     allocate_state,
     make_params,
+    params_array,
 )
 from .world import reset_envs
+
+STEP_OK, STEP_BAD_ACTION, STEP_ENDED = range(3)
+
+
+@njit(cache=True)
+def _step_kernel(state_fields, params, L, actions, new_vel, rewards, terminated, truncated,
+                 obs_args):
+    """Check the actions, advance every env, observe: one compiled call per step.
+    Returns STEP_OK, or an error code before anything changed.
+
+    Calling a compiled function costs time per argument, far more for named tuples
+    (~10 us for State or Params) than for a plain tuple or an array, as much as a few
+    envs' work at every step: the state comes as a plain tuple of its arrays and the
+    parameters as a structured array (:func:`~heightnav.sim.state.params_array`)."""
+    S = State(*state_fields)
+    P = params[0]
+    for b in range(actions.shape[0]):
+        if actions[b] < 0 or actions[b] >= N_ACTIONS:
+            return STEP_BAD_ACTION
+        if S.outcome[b] != 0:
+            return STEP_ENDED
+    step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated)
+    observe(S, P, *obs_args)
+    return STEP_OK
+
+
+@njit(cache=True)
+def _reset_kernel(state_fields, params, L, mask, seeds, seed_rng, obs_args):
+    """New episodes in the envs with ``mask``, and their first observation."""
+    S = State(*state_fields)
+    P = params[0]
+    reset_envs(S, P, L, mask, seeds, seed_rng)
+    observe(S, P, *obs_args)
 
 
 def social_metrics(acc: np.ndarray, steps: int, path_length: float) -> dict[str, float]:
@@ -121,6 +156,9 @@ class BatchedNavEnv:
         self._truncated = np.zeros(b, np.bool_)
         self._next_seed: int | None = None
         self._needs_reset = True
+        self._obs_args_all = self._observe_args(np.ones(b, np.bool_))
+        self._state_fields = tuple(self.state)
+        self._params_arr = params_array(self.params)
 
     # ------------------------------------------------------------------ api
 
@@ -138,20 +176,23 @@ class BatchedNavEnv:
                 seed = int(np.random.SeedSequence().generate_state(1, np.uint32)[0])
             seeds = np.arange(b, dtype=np.int64) + int(seed)
             self._next_seed = int(seed) + b
-        mask = np.ones(b, np.bool_)
-        reset_envs(self.state, self.params, self.layout, mask, seeds, seed_state(seeds))
-        self._observe(mask)
-        self._needs_reset = False
+        self._reset_masked(np.ones(b, np.bool_), seeds)
         return self._copy_obs(), {"seeds": seeds.copy(), "fallbacks": self.fallbacks()}
 
     def reset_envs(self, mask: np.ndarray, seeds: np.ndarray) -> dict[str, np.ndarray]:
         """Start new episodes only in the envs with ``mask`` (B,) from ``seeds`` (B,)."""
         mask = np.asarray(mask, np.bool_)
         seeds = np.asarray(seeds, np.int64)
-        reset_envs(self.state, self.params, self.layout, mask, seeds, seed_state(seeds))
-        self._observe(mask)
-        self._needs_reset = False
+        if mask.shape != (self.num_envs,) or seeds.shape != (self.num_envs,):
+            raise ValueError(f"mask and seeds must have shape ({self.num_envs},), got "
+                             f"{mask.shape} and {seeds.shape}")
+        self._reset_masked(mask, seeds)
         return self._copy_obs()
+
+    def _reset_masked(self, mask: np.ndarray, seeds: np.ndarray) -> None:
+        _reset_kernel(self._state_fields, self._params_arr, self.layout, mask, seeds,
+                      seed_state(seeds), self._observe_args(mask))
+        self._needs_reset = False
 
     def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray,
                                                   np.ndarray, np.ndarray, dict[str, Any]]:
@@ -161,22 +202,21 @@ class BatchedNavEnv:
         actions = np.asarray(actions)
         if actions.shape != (self.num_envs,):
             raise ValueError(f"actions must have shape ({self.num_envs},), got {actions.shape}")
-        if not np.issubdtype(actions.dtype, np.integer):
-            if not np.all(np.equal(np.mod(actions, 1), 0)):
+        if actions.dtype != np.int64:
+            if not np.issubdtype(actions.dtype, np.integer) and not np.all(
+                    np.equal(np.mod(actions, 1), 0)):
                 raise ValueError("actions must be integers in [0, 9)")
-        actions = actions.astype(np.int64)
-        if actions.min() < 0 or actions.max() >= N_ACTIONS:
-            raise ValueError(f"actions must be in [0, {N_ACTIONS}), got {actions}")
+            actions = actions.astype(np.int64)
         s = self.state
-        done_before = s.outcome != 0
-        if np.any(done_before):
+        status = _step_kernel(self._state_fields, self._params_arr, self.layout, actions,
+                              self._new_vel, self._rewards, self._terminated,
+                              self._truncated, self._obs_args_all)
+        if status == STEP_BAD_ACTION:
+            raise ValueError(f"actions must be in [0, {N_ACTIONS}), got {actions}")
+        if status == STEP_ENDED:
             raise RuntimeError(
-                f"envs {np.flatnonzero(done_before).tolist()} ended and autoreset is off: "
+                f"envs {np.flatnonzero(s.outcome != 0).tolist()} ended and autoreset is off: "
                 "call reset()")
-        step_dynamics(s, self.params, self.layout, actions, self._new_vel, self._rewards,
-                      self._terminated, self._truncated)
-        all_envs = np.ones(self.num_envs, np.bool_)
-        self._observe(all_envs)
         done = self._terminated | self._truncated
         info: dict[str, Any] = {
             "reward_terms": {name: s.reward_terms[:, k].copy()
@@ -192,8 +232,7 @@ class BatchedNavEnv:
                 seeds = s.seed.copy()
                 seeds[idx] = self._next_seed + np.arange(len(idx))
                 self._next_seed += len(idx)
-                reset_envs(s, self.params, self.layout, done, seeds, seed_state(seeds))
-                self._observe(done)
+                self._reset_masked(done, seeds)
         return (self._copy_obs(), self._rewards.copy(), self._terminated.copy(),
                 self._truncated.copy(), info)
 
@@ -224,11 +263,12 @@ class BatchedNavEnv:
         return {name: self.state.fallbacks[:, k].copy() for k, name in
                 enumerate(FALLBACK_NAMES)}
 
-    def _observe(self, mask: np.ndarray) -> None:
+    def _observe_args(self, mask: np.ndarray) -> tuple:
+        """The arguments of :func:`~heightnav.sim.sensors.observe` after (S, P)."""
         buf = self._obs
         sc = self.cfg.sensors
-        observe(
-            self.state, self.params, self._ray_table, mask, buf["robot"],
+        return (
+            self._ray_table, mask, buf["robot"],
             buf["point_cloud"], buf["humans"], buf["human_mask"], self.detected,
             buf.get("lidar", self._empty2[:, :, 0]), sc.lidar_with_humans,
             buf.get("obstacle_circles", self._empty2),
@@ -237,6 +277,9 @@ class BatchedNavEnv:
             buf.get("obstacle_edge_mask", self._emptym),
             buf.get("human_grid", self._emptyg), sc.grid_resolution,
         )
+
+    def _observe(self, mask: np.ndarray) -> None:
+        observe(self.state, self.params, *self._observe_args(mask))
 
     def _copy_obs(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._obs.items()}

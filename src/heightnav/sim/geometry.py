@@ -202,6 +202,23 @@ def fast_atan2(y, x):
     return r
 
 
+@njit(cache=True, inline="always")
+def _wrap_2pi(x):
+    """``x % (2 pi)``, bit for bit, without the float modulo (slow in a hot loop): for
+    |x| < 4 pi one exact (Sterbenz) or identically rounded add/subtract does it."""
+    two_pi = 2.0 * math.pi
+    if x >= 0.0:
+        if x < two_pi:
+            return x
+        if x < 2.0 * two_pi:
+            return x - two_pi
+    elif x > -2.0 * two_pi:
+        if x >= -two_pi:
+            return x + two_pi
+        return (x + two_pi) + two_pi
+    return x % two_pi
+
+
 @njit(cache=True)
 def _span_rays(rel_lo, rel_span, d_angle, n_rays):
     """First ray index and count of rays that may hit an angular interval."""
@@ -238,14 +255,14 @@ def scan_segments(ox, oy, heading, table, verts, nxt, n_verts, in_free_space, ou
             continue  # back face
         a0 = fast_atan2(ay - oy, ax - ox) - heading
         a1 = fast_atan2(by - oy, bx - ox) - heading
-        diff = (a1 - a0) % two_pi  # in [0, 2pi)
+        diff = _wrap_2pi(a1 - a0)  # in [0, 2pi)
         if diff > math.pi:  # the short way goes from a1 to a0
             lo = a1
             span = two_pi - diff
         else:
             lo = a0
             span = diff
-        first, count = _span_rays(lo % two_pi, span, d_angle, n_rays)
+        first, count = _span_rays(_wrap_2pi(lo), span, d_angle, n_rays)
         k = first % n_rays
         for _c in range(count):
             dx, dy = ray_direction(table, k, cos_h, sin_h)
@@ -278,7 +295,7 @@ def scan_circles(ox, oy, heading, table, circles, radius, circle_valid, n_circle
         else:
             half = math.asin(radius / dist)
             centre = fast_atan2(cy - oy, cx - ox) - heading
-            first, count = _span_rays((centre - half) % two_pi, 2.0 * half, d_angle, n_rays)
+            first, count = _span_rays(_wrap_2pi(centre - half), 2.0 * half, d_angle, n_rays)
         k = first % n_rays
         for _c in range(count):
             dx, dy = ray_direction(table, k, cos_h, sin_h)

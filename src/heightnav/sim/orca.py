@@ -144,7 +144,7 @@ def _lp3(lp, ld, n_lines, n_obst_lines, begin_line, radius, result, proj_p, proj
             distance = _det(ld[i, 0], ld[i, 1], lp[i, 0] - result[0], lp[i, 1] - result[1])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _obstacle_lines(px, py, vx, vy, radius, max_speed, time_horizon_obst, verts, nxt, prv,
                     vdir, convex, n_verts, lp, ld, nb_idx, nb_dist):
     """Append the obstacle half-planes of one agent to (lp, ld); returns their count."""
@@ -162,12 +162,18 @@ def _obstacle_lines(px, py, vx, vy, radius, max_speed, time_horizon_obst, verts,
             continue
         ex = bx - ax
         ey = by - ay
-        r = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
-        if r < 0.0:
+        # squared distance to the segment (RVO2's distSqPointLineSegment); the division
+        # is skipped for edges whose line is already out of range (most of them)
+        dot = (px - ax) * ex + (py - ay) * ey
+        len_sq = ex * ex + ey * ey
+        if dot < 0.0:
             d = (px - ax) ** 2 + (py - ay) ** 2
-        elif r > 1.0:
+        elif dot > len_sq:
             d = (px - bx) ** 2 + (py - by) ** 2
+        elif left_of * left_of >= range_sq * len_sq:
+            continue
         else:
+            r = dot / len_sq
             d = (px - ax - r * ex) ** 2 + (py - ay - r * ey) ** 2
         if d < range_sq:
             i = n_nb
@@ -362,7 +368,7 @@ def _obstacle_lines(px, py, vx, vy, radius, max_speed, time_horizon_obst, verts,
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _agent_velocity(i, pos, vel, pref, radius, max_speed, active, ignore, verts, nxt, prv,
                     vdir, convex, n_verts, time_step, neighbor_dist, max_neighbors,
                     time_horizon, time_horizon_obst, lp, ld, nb_idx, nb_dist, proj_p, proj_d,

@@ -140,17 +140,18 @@ def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected,
         if circles.shape[1] > 0:
             _obstacle_circles(S, b, rx, ry, circle_spacing, circles[b], circle_mask[b])
         if edges.shape[1] > 0:
-            for e in range(edges.shape[1]):
-                if e < S.n_verts[b]:
-                    j = S.nxt[b, e]
-                    edges[b, e, 0] = S.verts[b, e, 0] - rx
-                    edges[b, e, 1] = S.verts[b, e, 1] - ry
-                    edges[b, e, 2] = S.verts[b, j, 0] - rx
-                    edges[b, e, 3] = S.verts[b, j, 1] - ry
-                    edge_mask[b, e] = True
-                else:
-                    edges[b, e, :] = 0.0
-                    edge_mask[b, e] = False
+            for e in range(S.n_verts[b]):
+                j = S.nxt[b, e]
+                edges[b, e, 0] = S.verts[b, e, 0] - rx
+                edges[b, e, 1] = S.verts[b, e, 1] - ry
+                edges[b, e, 2] = S.verts[b, j, 0] - rx
+                edges[b, e, 3] = S.verts[b, j, 1] - ry
+                edge_mask[b, e] = True
+            e = S.n_verts[b]  # padding: clear only what an earlier call filled
+            while e < edges.shape[1] and edge_mask[b, e]:
+                edges[b, e, :] = 0.0
+                edge_mask[b, e] = False
+                e += 1
         if grid.shape[1] > 0:
             _human_grid(humans[b], human_mask[b], th, hr, grid_res, grid[b])
 
@@ -160,7 +161,6 @@ def _obstacle_circles(S, b, rx, ry, spacing, out, out_mask):
     """Circles of diameter ``spacing`` along every rectangle edge (not the walls)."""
     n = 0
     cap = out.shape[0]
-    out_mask[:] = False
     for k in range(S.n_rects[b]):
         base = 4 * k  # rectangle k owns vertices 4k..4k+3 (world.build_edges)
         for m in range(4):
@@ -178,9 +178,15 @@ def _obstacle_circles(S, b, rx, ry, spacing, out, out_mask):
                 out[n, 1] = ay + t * (S.verts[b, j, 1] - ay) - ry
                 out_mask[n] = True
                 n += 1
-    for c in range(n, cap):
+    # clear what the previous call filled beyond n: the buffer holds a valid prefix
+    # followed by zeros, so the first unmasked slot ends it (the padding is not rewritten
+    # every step: it is most of the buffer)
+    c = n
+    while c < cap and out_mask[c]:
         out[c, 0] = 0.0
         out[c, 1] = 0.0
+        out_mask[c] = False
+        c += 1
 
 
 @njit(cache=True)
