@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from .geometry import obstacle_distance, wall_distance
+from .jit import leaf
 from .orca import orca_batch
 from .rng import normal
 from .state import (
@@ -76,7 +77,7 @@ def action_deltas(action):
     return action // 3 - 1, action % 3 - 1
 
 
-@njit(cache=True)
+@leaf
 def _robot_motion(S, P, b, action):
     """Update the commanded (v, w) and return the effective (v, w) over this step."""
     dv, dw = action_deltas(action)
@@ -114,11 +115,20 @@ def _robot_motion(S, P, b, action):
 def step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated):
     """Advance every env by one step; ``actions`` (B,) int in [0, 9); ``L`` the map
     layout (new human goals come from its regions)."""
+    robot_move = np.zeros((S.pos.shape[0], 2))
+    _move_robot(S, P, actions, robot_move)
+    orca_batch(S.pos, S.vel, S.pref, S.radius, S.max_speed, S.active, S.compute, S.ignore,
+               S.verts, S.nxt, S.prv, S.vdir, S.convex, S.n_verts, P.time_step,
+               P.neighbor_dist, P.max_neighbors, P.time_horizon, P.time_horizon_obst, new_vel)
+    _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated)
+
+
+@leaf
+def _move_robot(S, P, actions, robot_move):
+    """Phases 1-2 of a step: robot commands and motion, humans' preferred velocities."""
     n_env = S.pos.shape[0]
     H = S.pos.shape[1] - 1
     dt = P.time_step
-    robot_move = np.zeros((n_env, 2))
-
     # 1. robot commands and its velocity as an agent
     for b in range(n_env):
         v_eff, w_eff = _robot_motion(S, P, b, actions[b])
@@ -152,10 +162,14 @@ def step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated):
                 S.pref[b, i, 0] = 0.0
                 S.pref[b, i, 1] = 0.0
 
-    orca_batch(S.pos, S.vel, S.pref, S.radius, S.max_speed, S.active, S.compute, S.ignore,
-               S.verts, S.nxt, S.prv, S.vdir, S.convex, S.n_verts, dt, P.neighbor_dist,
-               P.max_neighbors, P.time_horizon, P.time_horizon_obst, new_vel)
 
+
+@leaf
+def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
+    """Phases 3-5 of a step: move everybody, collisions, reward, humans' goals."""
+    n_env = S.pos.shape[0]
+    H = S.pos.shape[1] - 1
+    dt = P.time_step
     hr = P.human_radius
     rr = P.robot_radius
     for b in range(n_env):

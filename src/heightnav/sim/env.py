@@ -24,6 +24,7 @@ from numba import njit
 from ..config import ScenarioConfig, load_scenario
 from .dynamics import N_ACTIONS, step_dynamics
 from .geometry import ray_table
+from .maps import MapLayout
 from .rng import seed_state
 from .sensors import observe
 from .state import (
@@ -38,10 +39,10 @@ from .state import (
     SO_PERSONAL,
     SO_ROT,
     SUCCESS,
+    Params,
     State,
     allocate_state,
     make_params,
-    params_array,
 )
 from .world import reset_envs
 
@@ -49,17 +50,19 @@ STEP_OK, STEP_BAD_ACTION, STEP_ENDED = range(3)
 
 
 @njit(cache=True)
-def _step_kernel(state_fields, params, L, actions, new_vel, rewards, terminated, truncated,
+def _step_kernel(state_fields, params, layout, actions, new_vel, rewards, terminated, truncated,
                  obs_args):
     """Check the actions, advance every env, observe: one compiled call per step.
     Returns STEP_OK, or an error code before anything changed.
 
-    Calling a compiled function costs time per argument, far more for named tuples
-    (~10 us for State or Params) than for a plain tuple or an array, as much as a few
-    envs' work at every step: the state comes as a plain tuple of its arrays and the
-    parameters as a structured array (:func:`~heightnav.sim.state.params_array`)."""
+    Calling a compiled function costs time per argument, far more for a named tuple
+    (~10 us for State or Params) than for a plain tuple, as much as a few envs' work at
+    every step: State, Params and the map layout come as plain tuples and are rebuilt
+    here. (A structured array would be cheaper to pass, but its fields are memory loads
+    the compiler cannot keep in registers: 15% slower steps.)"""
     S = State(*state_fields)
-    P = params[0]
+    P = Params(*params)
+    L = MapLayout(*layout)
     for b in range(actions.shape[0]):
         if actions[b] < 0 or actions[b] >= N_ACTIONS:
             return STEP_BAD_ACTION
@@ -71,10 +74,11 @@ def _step_kernel(state_fields, params, L, actions, new_vel, rewards, terminated,
 
 
 @njit(cache=True)
-def _reset_kernel(state_fields, params, L, mask, seeds, seed_rng, obs_args):
+def _reset_kernel(state_fields, params, layout, mask, seeds, seed_rng, obs_args):
     """New episodes in the envs with ``mask``, and their first observation."""
     S = State(*state_fields)
-    P = params[0]
+    P = Params(*params)
+    L = MapLayout(*layout)
     reset_envs(S, P, L, mask, seeds, seed_rng)
     observe(S, P, *obs_args)
 
@@ -158,7 +162,8 @@ class BatchedNavEnv:
         self._needs_reset = True
         self._obs_args_all = self._observe_args(np.ones(b, np.bool_))
         self._state_fields = tuple(self.state)
-        self._params_arr = params_array(self.params)
+        self._params_fields = tuple(self.params)
+        self._layout_fields = tuple(self.layout)
 
     # ------------------------------------------------------------------ api
 
@@ -190,7 +195,7 @@ class BatchedNavEnv:
         return self._copy_obs()
 
     def _reset_masked(self, mask: np.ndarray, seeds: np.ndarray) -> None:
-        _reset_kernel(self._state_fields, self._params_arr, self.layout, mask, seeds,
+        _reset_kernel(self._state_fields, self._params_fields, self._layout_fields, mask, seeds,
                       seed_state(seeds), self._observe_args(mask))
         self._needs_reset = False
 
@@ -208,7 +213,7 @@ class BatchedNavEnv:
                 raise ValueError("actions must be integers in [0, 9)")
             actions = actions.astype(np.int64)
         s = self.state
-        status = _step_kernel(self._state_fields, self._params_arr, self.layout, actions,
+        status = _step_kernel(self._state_fields, self._params_fields, self._layout_fields, actions,
                               self._new_vel, self._rewards, self._terminated,
                               self._truncated, self._obs_args_all)
         if status == STEP_BAD_ACTION:

@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .jit import leaf
+
 INF = np.inf
 
 
@@ -55,7 +57,7 @@ def wall_distance(px, py, half):
     return min(half - abs(px), half - abs(py))
 
 
-@njit(cache=True)
+@leaf
 def obstacle_distance(px, py, rects, n_rects):
     """Smallest signed distance from a point to any rectangle (INF if none).
 
@@ -144,7 +146,7 @@ def ray_circle(ox, oy, dx, dy, cx, cy, radius):
     return b - math.sqrt(disc)
 
 
-@njit(cache=True)
+@leaf
 def cast_ray(ox, oy, dx, dy, verts, nxt, n_verts, circles, radius, circle_valid, n_circles,
              max_range):
     """Cast one ray along the unit vector (dx, dy); returns (distance, hit) where hit is
@@ -229,7 +231,7 @@ def _span_rays(rel_lo, rel_span, d_angle, n_rays):
     return first, min(last - first + 1, n_rays)
 
 
-@njit(cache=True)
+@leaf
 def scan_segments(ox, oy, heading, table, verts, nxt, n_verts, in_free_space, out_dist,
                   out_hit):
     """Lower ``out_dist`` (ray k along :func:`ray_direction`) by every static edge.
@@ -275,7 +277,7 @@ def scan_segments(ox, oy, heading, table, verts, nxt, n_verts, in_free_space, ou
                 k = 0
 
 
-@njit(cache=True)
+@leaf
 def scan_circles(ox, oy, heading, table, circles, radius, circle_valid, n_circles, out_dist,
                  out_hit):
     """Lower ``out_dist`` by every valid circle; ``out_hit[k]`` = circle index hit."""
@@ -308,7 +310,7 @@ def scan_circles(ox, oy, heading, table, circles, radius, circle_valid, n_circle
                 k = 0
 
 
-@njit(cache=True)
+@leaf
 def cast_scan(ox, oy, heading, table, verts, nxt, n_verts, in_free_space, circles, radius,
               circle_valid, n_circles, max_range, out_dist, out_hit):
     """A full scan (ray k along :func:`ray_direction`): edges first, then circles, in the

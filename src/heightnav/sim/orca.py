@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .jit import leaf
+
 EPS = 1e-5  # RVO2's RVO_EPSILON
 
 
@@ -32,7 +34,7 @@ def _det(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
-@njit(cache=True)
+@leaf
 def _lp1(lp, ld, line_no, radius, opt_x, opt_y, direction_opt, result):
     """Solve on line ``line_no`` subject to lines [0, line_no) and the speed circle."""
     px = lp[line_no, 0]
@@ -78,7 +80,7 @@ def _lp1(lp, ld, line_no, radius, opt_x, opt_y, direction_opt, result):
     return True
 
 
-@njit(cache=True)
+@leaf
 def _lp2(lp, ld, n_lines, radius, opt_x, opt_y, direction_opt, result):
     """Optimize towards opt within the speed circle and all lines; returns the index of
     the first line that could not be satisfied (n_lines on success)."""
@@ -103,7 +105,7 @@ def _lp2(lp, ld, n_lines, radius, opt_x, opt_y, direction_opt, result):
     return n_lines
 
 
-@njit(cache=True)
+@leaf
 def _lp3(lp, ld, n_lines, n_obst_lines, begin_line, radius, result, proj_p, proj_d):
     """Least-violation fallback when the program is infeasible (obstacle lines hard)."""
     distance = 0.0
@@ -144,7 +146,7 @@ def _lp3(lp, ld, n_lines, n_obst_lines, begin_line, radius, result, proj_p, proj
             distance = _det(ld[i, 0], ld[i, 1], lp[i, 0] - result[0], lp[i, 1] - result[1])
 
 
-@njit(cache=True, inline="always")
+@leaf
 def _obstacle_lines(px, py, vx, vy, radius, max_speed, time_horizon_obst, verts, nxt, prv,
                     vdir, convex, n_verts, lp, ld, nb_idx, nb_dist):
     """Append the obstacle half-planes of one agent to (lp, ld); returns their count."""
@@ -368,7 +370,7 @@ def _obstacle_lines(px, py, vx, vy, radius, max_speed, time_horizon_obst, verts,
     return n
 
 
-@njit(cache=True, inline="always")
+@leaf
 def _agent_velocity(i, pos, vel, pref, radius, max_speed, active, ignore, verts, nxt, prv,
                     vdir, convex, n_verts, time_step, neighbor_dist, max_neighbors,
                     time_horizon, time_horizon_obst, lp, ld, nb_idx, nb_dist, proj_p, proj_d,
@@ -476,15 +478,22 @@ def orca_batch(pos, vel, pref, radius, max_speed, active, compute, ignore, verts
     bool; n_verts (B,). Agents with ``active`` False do not exist for anyone.
     Agents not computed keep ``new_vel = vel``.
     """
-    n_env, n_agents, _ = pos.shape
+    n_agents = pos.shape[1]
     n_max = verts.shape[1] + n_agents
-    lp = np.empty((n_max, 2))
-    ld = np.empty((n_max, 2))
-    proj_p = np.empty((n_max, 2))
-    proj_d = np.empty((n_max, 2))
-    nb_idx = np.empty(max(verts.shape[1], n_agents) + 1, np.int64)
-    nb_dist = np.empty(max(verts.shape[1], n_agents) + 1)
-    out = np.empty(2)
+    n_nb = max(verts.shape[1], n_agents) + 1
+    _orca_batch(pos, vel, pref, radius, max_speed, active, compute, ignore, verts, nxt, prv,
+                vdir, convex, n_verts, time_step, neighbor_dist, max_neighbors, time_horizon,
+                time_horizon_obst, new_vel, np.empty((n_max, 2)), np.empty((n_max, 2)),
+                np.empty((n_max, 2)), np.empty((n_max, 2)), np.empty(n_nb, np.int64),
+                np.empty(n_nb), np.empty(2))
+
+
+@leaf
+def _orca_batch(pos, vel, pref, radius, max_speed, active, compute, ignore, verts, nxt, prv,
+                vdir, convex, n_verts, time_step, neighbor_dist, max_neighbors, time_horizon,
+                time_horizon_obst, new_vel, lp, ld, proj_p, proj_d, nb_idx, nb_dist, out):
+    """:func:`orca_batch` with its scratch arrays given (allocation-free)."""
+    n_env, n_agents, _ = pos.shape
     for b in range(n_env):
         pos_b = pos[b]
         vel_b = vel[b]

@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
+from .jit import leaf
 from .rng import normal
 
 
@@ -44,15 +45,22 @@ def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected,
 
     Optional outputs are skipped when their array has a zero-size last axis.
     """
+    H = S.pos.shape[1] - 1
+    n_rays = point_cloud.shape[1]
+    _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
+             want_lidar, circles, circle_mask, circle_spacing, edges, edge_mask, grid, grid_res,
+             np.empty(n_rays), np.empty(n_rays), np.empty(n_rays, np.int64),
+             np.zeros(H, np.bool_), np.empty(H), np.empty(H, np.int64))
+
+
+@leaf
+def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
+             want_lidar, circles, circle_mask, circle_spacing, edges, edge_mask, grid, grid_res,
+             dist, full, hit, seen, order_d, order_i):
+    """:func:`observe` with its scratch arrays given (allocation-free, see ``jit.leaf``)."""
     n_env = S.pos.shape[0]
     H = S.pos.shape[1] - 1
     n_rays = point_cloud.shape[1]
-    dist = np.empty(n_rays)
-    full = np.empty(n_rays)
-    hit = np.empty(n_rays, np.int64)
-    seen = np.zeros(H, np.bool_)
-    order_d = np.empty(H)
-    order_i = np.empty(H, np.int64)
     hr = P.human_radius
     for b in range(n_env):
         if not mask[b]:
@@ -156,7 +164,7 @@ def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected,
             _human_grid(humans[b], human_mask[b], th, hr, grid_res, grid[b])
 
 
-@njit(cache=True)
+@leaf
 def _obstacle_circles(S, b, rx, ry, spacing, out, out_mask):
     """Circles of diameter ``spacing`` along every rectangle edge (not the walls)."""
     n = 0
@@ -189,7 +197,7 @@ def _obstacle_circles(S, b, rx, ry, spacing, out, out_mask):
         c += 1
 
 
-@njit(cache=True)
+@leaf
 def _human_grid(humans, human_mask, theta, radius, res, out):
     g = out.shape[0]
     out[:, :] = 0.0

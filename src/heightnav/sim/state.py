@@ -147,21 +147,6 @@ def make_params(cfg: ScenarioConfig) -> Params:
     )
 
 
-def params_array(params: Params) -> np.ndarray:
-    """``params`` as a one-element structured array. Passing it to a compiled kernel
-    costs ~1 us against ~10 us for the 70-field named tuple; a kernel reads it as
-    ``params[0]``, a record with the same attribute names."""
-    fields = []
-    for name, value in zip(params._fields, params, strict=True):
-        kind = (np.bool_ if isinstance(value, (bool, np.bool_)) else
-                np.int64 if isinstance(value, (int, np.integer)) else np.float64)
-        fields.append((name, kind))
-    arr = np.zeros(1, np.dtype(fields))
-    for name, value in zip(params._fields, params, strict=True):
-        arr[0][name] = value
-    return arr
-
-
 class State(NamedTuple):
     # ORCA agents: humans 0..H-1, robot at H
     pos: np.ndarray  # (B, A, 2)

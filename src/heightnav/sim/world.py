@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from .geometry import obstacle_distance, segment_hits_rect
+from .jit import leaf
 from .orca import _add_polygon
 from .rng import normal, randint, uniform, uniform_range
 from .state import SO_D0, SO_HEAD0, SO_THETA
@@ -23,7 +24,7 @@ FB_GAP, FB_OBST_DROP, FB_RULE, FB_ROBOT, FB_HUMAN_DROP, FB_GOAL = range(6)
 _CLEAR = 0.05  # free margin kept around bodies at placement (m)
 
 
-@njit(cache=True)
+@leaf
 def _rects_separated(a, b, gap):
     """True if oriented rectangles a and b (cx, cy, hw, hh, angle) are >= gap apart
     along one of their four edge normals (separating-axis test)."""
@@ -114,7 +115,7 @@ def _build_edges(S, P, b):
     S.n_verts[b] = count
 
 
-@njit(cache=True)
+@leaf
 def is_free(S, P, b, x, y, radius):
     """A disc of ``radius`` at (x, y) is inside the arena and clear of all rectangles."""
     if abs(x) > P.half - radius - _CLEAR or abs(y) > P.half - radius - _CLEAR:
@@ -122,7 +123,7 @@ def is_free(S, P, b, x, y, radius):
     return obstacle_distance(x, y, S.rects[b], S.n_rects[b]) > radius + _CLEAR
 
 
-@njit(cache=True)
+@leaf
 def _in_region(S, b, regions, lim):
     """A uniform point in a uniformly chosen box of ``regions`` (R, 4), kept inside
     +-lim."""
@@ -132,7 +133,7 @@ def _in_region(S, b, regions, lim):
     return x, y
 
 
-@njit(cache=True)
+@leaf
 def _place_robot(S, P, L, b):
     rng = S.rng
     H = S.pos.shape[1] - 1
@@ -187,7 +188,7 @@ def _place_robot(S, P, L, b):
     S.theta[b] = uniform_range(rng, b, -math.pi, math.pi)
 
 
-@njit(cache=True)
+@leaf
 def _clear_of_agents(S, P, b, x, y, n_placed):
     H = S.pos.shape[1] - 1
     hr = P.human_radius
@@ -203,7 +204,7 @@ def _clear_of_agents(S, P, b, x, y, n_placed):
     return True
 
 
-@njit(cache=True)
+@leaf
 def random_human_goal(S, P, L, b, i):
     """A new free goal for human i: uniform in the arena, or in one of the map's human
     regions; the mirrored position as fallback."""
@@ -224,7 +225,7 @@ def random_human_goal(S, P, L, b, i):
     S.goal[b, i, 1] = -S.pos[b, i, 1]
 
 
-@njit(cache=True)
+@leaf
 def _place_humans(S, P, L, b):
     rng = S.rng
     H = S.pos.shape[1] - 1
