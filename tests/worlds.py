@@ -7,7 +7,7 @@ import numpy as np
 from heightnav.policies import sensor_overrides
 from heightnav.sim.env import BatchedNavEnv
 from heightnav.sim.state import SO_D0, SO_HEAD0, SO_THETA
-from heightnav.sim.world import _build_edges
+from heightnav.sim.world import build_static
 
 
 def custom_world(name, rects, start, goal, theta, human=None, static_human=False,
@@ -23,7 +23,7 @@ def custom_world(name, rects, start, goal, theta, human=None, static_human=False
     if rects:
         s.rects[0, :len(rects)] = rects
     s.n_rects[0] = len(rects)
-    _build_edges(s, env.params, 0)
+    build_static(s, env.params, 0)
     h = s.pos.shape[1] - 1
     s.pos[0, h], s.goal[0, h], s.theta[0] = start, goal, theta
     s.v[0], s.w[0] = 0.0, 0.0

@@ -22,7 +22,7 @@ from ..config import MapConfig, ScenarioConfig
 from ..sim.geometry import ray_table
 from ..sim.sensors import observe
 from ..sim.state import allocate_state, make_params
-from ..sim.world import _build_edges
+from ..sim.world import build_static
 
 
 class HumanTracker:
@@ -97,7 +97,7 @@ class DeployObserver:
         s = self.state
         s.rects[0, :len(rects)] = rects
         s.n_rects[0] = len(rects)
-        _build_edges(s, self.params, 0)
+        build_static(s, self.params, 0)
         self.table = ray_table(cfg.sensors.num_rays)
         self.tracker = HumanTracker()
         n_r = cfg.sensors.num_rays
@@ -144,6 +144,6 @@ class DeployObserver:
         observe(s, self.params, self.table, np.ones(1, np.bool_), self._buf["robot"],
                 self._buf["point_cloud"], self._buf["humans"], self._buf["human_mask"],
                 self._detected, np.zeros((1, 0), np.float32), False, empty2,
-                np.zeros((1, 0), np.bool_), 0.4, np.zeros((1, 0, 4), np.float32),
+                np.zeros((1, 0), np.bool_), np.zeros((1, 0, 4), np.float32),
                 np.zeros((1, 0), np.bool_), np.zeros((1, 0, 0), np.float32), 0.25)
         return {k2: v2.copy() for k2, v2 in self._buf.items()}

@@ -277,7 +277,7 @@ class BatchedNavEnv:
             buf["point_cloud"], buf["humans"], buf["human_mask"], self.detected,
             buf.get("lidar", self._empty2[:, :, 0]), sc.lidar_with_humans,
             buf.get("obstacle_circles", self._empty2),
-            buf.get("obstacle_circle_mask", self._emptym), sc.obstacle_circle_spacing,
+            buf.get("obstacle_circle_mask", self._emptym),
             buf.get("obstacle_edges", self._empty4),
             buf.get("obstacle_edge_mask", self._emptym),
             buf.get("human_grid", self._emptyg), sc.grid_resolution,

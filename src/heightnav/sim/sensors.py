@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
+from .geometry import first_hit_is, obstacle_distance, scan_circles, scan_segments, wall_distance
 from .jit import leaf
 from .rng import normal
 
@@ -39,7 +39,7 @@ from .rng import normal
 @njit(cache=True)
 def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
             want_lidar,
-            circles, circle_mask, circle_spacing, edges, edge_mask, grid, grid_res):
+            circles, circle_mask, edges, edge_mask, grid, grid_res):
     """Fill the observation arrays of every env with ``mask[b]``; ``detected`` (B, H)
     marks which humans (by simulator index) are in this observation.
 
@@ -48,14 +48,14 @@ def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected,
     H = S.pos.shape[1] - 1
     n_rays = point_cloud.shape[1]
     _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
-             want_lidar, circles, circle_mask, circle_spacing, edges, edge_mask, grid, grid_res,
+             want_lidar, circles, circle_mask, edges, edge_mask, grid, grid_res,
              np.empty(n_rays), np.empty(n_rays), np.empty(n_rays, np.int64),
              np.zeros(H, np.bool_), np.empty(H), np.empty(H, np.int64))
 
 
 @leaf
 def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
-             want_lidar, circles, circle_mask, circle_spacing, edges, edge_mask, grid, grid_res,
+             want_lidar, circles, circle_mask, edges, edge_mask, grid, grid_res,
              dist, full, hit, seen, order_d, order_i):
     """:func:`observe` with its scratch arrays given (allocation-free, see ``jit.leaf``)."""
     n_env = S.pos.shape[0]
@@ -110,9 +110,9 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
             if abs(rel) > P.detect_half_fov + 1e-12:
                 continue
             if P.occlusion and not seen[i] and d > 1e-9:
-                _, first = cast_ray(rx, ry, dx / d, dy / d, S.verts[b], S.nxt[b],
-                                    S.n_verts[b], S.pos[b], hr, S.active[b], H, P.ray_range)
-                if first != i:
+                if not first_hit_is(i, rx, ry, dx / d, dy / d, S.verts[b], S.nxt[b],
+                                    S.n_verts[b], free, S.pos[b], hr, S.active[b], H,
+                                    P.ray_range):
                     continue
             k = n_seen
             while k > 0 and d < order_d[k - 1]:
@@ -146,7 +146,7 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
                 human_mask[b, k] = False
 
         if circles.shape[1] > 0:
-            _obstacle_circles(S, b, rx, ry, circle_spacing, circles[b], circle_mask[b])
+            _obstacle_circles(S, b, rx, ry, circles[b], circle_mask[b])
         if edges.shape[1] > 0:
             for e in range(S.n_verts[b]):
                 j = S.nxt[b, e]
@@ -165,27 +165,15 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
 
 
 @leaf
-def _obstacle_circles(S, b, rx, ry, spacing, out, out_mask):
-    """Circles of diameter ``spacing`` along every rectangle edge (not the walls)."""
-    n = 0
+def _obstacle_circles(S, b, rx, ry, out, out_mask):
+    """Circles of diameter ``spacing`` along every rectangle edge (not the walls),
+    relative to the robot (world positions: ``world.build_static``)."""
+    n = S.n_circle_world[b]
+    for c in range(n):
+        out[c, 0] = S.circle_world[b, c, 0] - rx
+        out[c, 1] = S.circle_world[b, c, 1] - ry
+        out_mask[c] = True
     cap = out.shape[0]
-    for k in range(S.n_rects[b]):
-        base = 4 * k  # rectangle k owns vertices 4k..4k+3 (world.build_edges)
-        for m in range(4):
-            e = base + m
-            j = S.nxt[b, e]
-            ax = S.verts[b, e, 0]
-            ay = S.verts[b, e, 1]
-            length = math.sqrt((S.verts[b, j, 0] - ax) ** 2 + (S.verts[b, j, 1] - ay) ** 2)
-            count = max(1, int(math.ceil(length / spacing)))
-            for c in range(count):
-                if n >= cap:
-                    return
-                t = c / count
-                out[n, 0] = ax + t * (S.verts[b, j, 0] - ax) - rx
-                out[n, 1] = ay + t * (S.verts[b, j, 1] - ay) - ry
-                out_mask[n] = True
-                n += 1
     # clear what the previous call filled beyond n: the buffer holds a valid prefix
     # followed by zeros, so the first unmasked slot ends it (the padding is not rewritten
     # every step: it is most of the buffer)

@@ -110,6 +110,7 @@ class Params(NamedTuple):
     pos_noise: float
     vel_noise: float
     max_obs_humans: int
+    circle_spacing: float
 
 
 def make_params(cfg: ScenarioConfig) -> Params:
@@ -143,7 +144,7 @@ def make_params(cfg: ScenarioConfig) -> Params:
         detect_half_fov=math.radians(s.detection_fov) / 2, detect_min=s.detection_range_min,
         detect_max=s.detection_range_max, occlusion=s.occlusion,
         pos_noise=s.position_noise_std, vel_noise=s.velocity_noise_std,
-        max_obs_humans=cfg.max_humans,
+        max_obs_humans=cfg.max_humans, circle_spacing=s.obstacle_circle_spacing,
     )
 
 
@@ -187,6 +188,8 @@ class State(NamedTuple):
     episode_return: np.ndarray  # (B,)
     fallbacks: np.ndarray  # (B, len(FALLBACK_NAMES)) counts of this episode
     social: np.ndarray  # (B, len(SOCIAL_NAMES)) metric accumulators of this episode
+    circle_world: np.ndarray  # (B, C, 2) obstacle circles (world frame; C = 0 when off)
+    n_circle_world: np.ndarray  # (B,)
 
 
 def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
@@ -214,4 +217,7 @@ def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
         reward_terms=np.zeros((b, len(REWARD_TERMS))), episode_return=np.zeros(b),
         fallbacks=np.zeros((b, len(FALLBACK_NAMES)), np.int64),
         social=np.zeros((b, len(SOCIAL_NAMES))),
+        circle_world=np.zeros((b, cfg.max_obstacle_circles if cfg.sensors.obstacle_circles
+                               else 0, 2)),
+        n_circle_world=np.zeros(b, np.int64),
     )

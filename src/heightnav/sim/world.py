@@ -116,6 +116,41 @@ def _build_edges(S, P, b):
 
 
 @leaf
+def _build_circles(S, P, b):
+    """The obstacle circles (DS-RNN's input) of env b in the world frame: static for the
+    episode, so a step only shifts them to the robot (sensors._obstacle_circles)."""
+    n = 0
+    cap = S.circle_world.shape[1]
+    for k in range(S.n_rects[b]):
+        base = 4 * k  # rectangle k owns vertices 4k..4k+3 (_build_edges)
+        for m in range(4):
+            e = base + m
+            j = S.nxt[b, e]
+            ax = S.verts[b, e, 0]
+            ay = S.verts[b, e, 1]
+            length = math.sqrt((S.verts[b, j, 0] - ax) ** 2 + (S.verts[b, j, 1] - ay) ** 2)
+            count = max(1, int(math.ceil(length / P.circle_spacing)))
+            for c in range(count):
+                if n >= cap:
+                    S.n_circle_world[b] = n
+                    return
+                t = c / count
+                S.circle_world[b, n, 0] = ax + t * (S.verts[b, j, 0] - ax)
+                S.circle_world[b, n, 1] = ay + t * (S.verts[b, j, 1] - ay)
+                n += 1
+    S.n_circle_world[b] = n
+
+
+@njit(cache=True)
+def build_static(S, P, b):
+    """Everything derived from env b's rectangles: ORCA/ray polygons, obstacle circles.
+    Call it after changing ``S.rects`` / ``S.n_rects`` by hand."""
+    _build_edges(S, P, b)
+    if S.circle_world.shape[1] > 0:
+        _build_circles(S, P, b)
+
+
+@leaf
 def is_free(S, P, b, x, y, radius):
     """A disc of ``radius`` at (x, y) is inside the arena and clear of all rectangles."""
     if abs(x) > P.half - radius - _CLEAR or abs(y) > P.half - radius - _CLEAR:
@@ -313,7 +348,7 @@ def reset_envs(S, P, L, mask, seeds, seed_rng):
         S.rects[b] = 0.0
         S.fallbacks[b] = 0
         _place_obstacles(S, P, L, b)
-        _build_edges(S, P, b)
+        build_static(S, P, b)
         _place_robot(S, P, L, b)
         _place_humans(S, P, L, b)
         # the robot as an ORCA agent, seen by reactive humans only
