@@ -20,20 +20,36 @@ ALL_SENSORS = {
 def time_sim(scenario: str, batch: int, env_steps: int, seed: int = 0,
              all_sensors: bool = True) -> float:
     """Env-steps per second of BatchedNavEnv at batch size ``batch`` (random actions,
-    autoreset included; the first steps, which compile or load kernels, are not timed)."""
+    autoreset included). The first 100 batch steps are not timed: they load the compiled
+    kernels and pass the start-up burst (every env starts an episode at once, and random
+    actions end many within a few dozen steps), so the timing is the steady state of
+    training, resets included."""
     from .sim.env import BatchedNavEnv
 
     env = BatchedNavEnv(scenario, num_envs=batch, overrides=ALL_SENSORS if all_sensors else None)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     n_batch_steps = max(20, env_steps // batch)
-    actions = rng.integers(0, 9, size=(n_batch_steps + 10, batch))
-    for k in range(10):
+    warmup = 100
+    actions = rng.integers(0, 9, size=(n_batch_steps + warmup, batch))
+    for k in range(warmup):
         env.step(actions[k])
     t0 = time.perf_counter()
     for k in range(n_batch_steps):
-        env.step(actions[10 + k])
+        env.step(actions[warmup + k])
     return n_batch_steps * batch / (time.perf_counter() - t0)
+
+
+def _isolated(fn, *args):
+    """``fn(*args)`` in a fresh process: a measurement must not inherit the allocator
+    state of the previous one (after a B=1 loop, glibc returns the per-step observation
+    copies of a large batch to the OS and faults them back in: B=64 measured 10% slower
+    in the same process)."""
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as pool:
+        return pool.submit(fn, *args).result()
 
 
 def _reference_module():
@@ -51,10 +67,10 @@ def bench_sim(scenario: str, batch_sizes: list[int], env_steps: int, reference: 
     from .sim.env import BatchedNavEnv
 
     print(f"heightnav bench sim: scenario {scenario!r}, all sensors on, random actions, "
-          "one process, numba kernels single-threaded")
+          "each batch size in a fresh process, numba kernels single-threaded")
     results: dict[str, float] = {}
     for b in batch_sizes:
-        sps = time_sim(scenario, b, env_steps)
+        sps = _isolated(time_sim, scenario, b, env_steps)
         results[f"B={b}"] = sps
         print(f"  B={b:<4d} {sps:12,.0f} env-steps/s   ({1e6 / sps:7.1f} us per env-step)")
         sys.stdout.flush()

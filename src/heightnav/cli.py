@@ -340,7 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--scenario", default="train")
     b.add_argument("--batch-sizes", default="1,16,64,256",
                    help="sim: env batch sizes; policy: forward batch sizes (e.g. 1,64,256)")
-    b.add_argument("--steps", type=int, default=20000,
+    b.add_argument("--steps", type=int, default=60000,
                    help="env-steps to time per batch size (at least 20 batch steps)")
     b.add_argument("--no-reference", action="store_true",
                    help="skip the reference-style (pyrvo + PyBullet) stepping")
