@@ -7,6 +7,7 @@ import torch
 from heightnav.bench import policy_inputs
 from heightnav.deploy.export import NumpyHeightPolicy, export_height
 from heightnav.policies import make
+from heightnav.sim.maps import occupancy_to_rects
 
 
 @pytest.mark.parametrize("kw", [
@@ -16,6 +17,7 @@ from heightnav.policies import make
     {"egocentric": False},
     {"human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
      "head_sizes": (128, 128)},
+    {"subgoal_lookahead": 1.5},
 ])
 @pytest.mark.parametrize("batch", [1, 5])
 def test_exported_policy_matches_torch(tmp_path, kw, batch):
@@ -64,3 +66,40 @@ def test_launch_example_passes_only_parameters_the_node_declares():
     topics = re.search(r'for k in \(([^)]*)\)\}', node).group(1)
     declared |= {f"{t.strip().strip(chr(34))}_topic" for t in topics.split(",")}
     assert params and set(params) <= declared, set(params) - declared
+
+
+@pytest.mark.parametrize("frame", ["simulator", "map"])
+def test_deploy_subgoals_equal_the_simulator_provider(frame):
+    """The controller's A* + pure-pursuit sub-goal (what a subgoal-steered policy reads on
+    the robot) equals the simulator's along an episode: exactly in the simulator frame;
+    from the map file's own frame the grid is aligned differently, so the path (and the
+    point 1.5 m along it) moves a little, never by metres (a frame error would)."""
+    from heightnav.deploy.controller import SubgoalProvider, world_of
+    from heightnav.policies.astar import AStarPurePursuit
+    from heightnav.sim.env import BatchedNavEnv
+    from heightnav.sim.maps import MAP_DIR, load_map
+
+    env = BatchedNavEnv("hallway", 1, autoreset=False)
+    env.reset(seeds=[3])
+    sim = AStarPurePursuit(env, lookahead=1.5)
+    s, h = env.state, env.max_humans
+    if frame == "simulator":
+        world = world_of(env)
+        provider = SubgoalProvider(np.array(world["rects"]), env.cfg.robot.radius, 1.5,
+                                   world["arena_half"])
+        offset, tol = np.zeros(2), 0.0
+    else:
+        grid = load_map(MAP_DIR / "hallway.yaml")
+        provider = SubgoalProvider(occupancy_to_rects(grid), env.cfg.robot.radius, 1.5)
+        offset, tol = env.layout.offset, 0.5
+    rng = np.random.default_rng(0)
+    errors = []
+    for _ in range(60):
+        want = sim.subgoals()[0]
+        got = provider.subgoal(s.pos[0, h] + offset, s.goal[0, h] + offset) - offset
+        np.testing.assert_allclose(got, want, atol=tol + 1e-12)
+        errors.append(np.linalg.norm(got - want))
+        env.step(np.array([int(rng.choice([4, 7, 5]))]))  # wander forward
+        if s.outcome[0]:
+            break
+    assert len(errors) > 20 and np.mean(errors) <= tol / 2

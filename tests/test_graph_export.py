@@ -18,8 +18,12 @@ from heightnav.deploy.graph import GraphPolicy, export_graph  # noqa: E402
 
 def _record_episode(net, scenario, seed, max_steps=150):
     """Observations, states and greedy actions of one episode driven by ``net``."""
+    from heightnav.policies.astar import PlannerInputs
+
     env = BatchedNavEnv(scenario, 1, autoreset=False)
+    extra = PlannerInputs.for_policy(env, net)
     obs, _ = env.reset(seeds=[seed])
+    obs = extra(obs)
     state = net.initial_state(1)
     start = torch.ones(1, dtype=torch.bool)
     steps = []
@@ -31,6 +35,7 @@ def _record_episode(net, scenario, seed, max_steps=150):
         action = out.logits.argmax(-1)
         state, start = out.state, torch.zeros(1, dtype=torch.bool)
         obs, _, term, trunc, _ = env.step(action.numpy())
+        obs = extra(obs)
         if term[0] or trunc[0]:
             break
     return steps
@@ -49,11 +54,21 @@ def checkpoints(tmp_path_factory):
     homogat = save_checkpoint({"config": {"policy": "homogat", "policy_kwargs": {}},
                                "scenario": scenario.to_dict(), "model": net.state_dict()},
                               tmp / "homogat.pt")
-    return {"height": shipped_checkpoint(), "homogat": homogat, "tmp": tmp}
+    # the shipped weights steering by the A* sub-goal (an extra input) on the hallway map
+    from heightnav.rl.checkpoint import load_checkpoint
+
+    data = load_checkpoint(shipped_checkpoint())
+    data["config"]["policy_kwargs"] = {**data["config"].get("policy_kwargs", {}),
+                                       "subgoal_lookahead": 1.5}
+    data["scenario"] = load_scenario("hallway").to_dict()
+    subgoal = save_checkpoint({k: data[k] for k in ("config", "scenario", "model")},
+                              tmp / "height_subgoal.pt")
+    return {"height": shipped_checkpoint(), "homogat": homogat, "height_subgoal": subgoal,
+            "tmp": tmp}
 
 
 @pytest.mark.parametrize("fmt", ["onnx", "torchscript"])
-@pytest.mark.parametrize("name", ["height", "homogat"])
+@pytest.mark.parametrize("name", ["height", "homogat", "height_subgoal"])
 def test_exported_graph_matches_torch_over_an_episode(checkpoints, fmt, name):
     ckpt = checkpoints[name]
     out = export_graph(ckpt, checkpoints["tmp"] / f"{name}.{'onnx' if fmt == 'onnx' else 'ts'}",

@@ -207,3 +207,23 @@ def test_bfloat16_autocast_and_bfloat16_weights(name):
     out = _step(net_bf16, obs, net_bf16.initial_state(4).to(torch.bfloat16))
     assert out.logits.dtype == torch.bfloat16 and torch.isfinite(out.logits.float()).all()
     torch.testing.assert_close(out.logits.float(), ref.logits, rtol=0.1, atol=0.05)
+
+
+def test_subgoal_steering_reads_the_subgoal_instead_of_the_goal():
+    torch.manual_seed(0)
+    net = make("height", scenario="train", subgoal_lookahead=1.5).eval()
+    assert net.obs_keys[-1] == "subgoal"
+    obs = policy_inputs(net, "train", 4, seed=1)  # the A* provider fills "subgoal"
+    assert obs["subgoal"].shape == (4, 2)
+    state, start = net.initial_state(4), torch.zeros(4, dtype=torch.bool)
+    with torch.no_grad():
+        ref = net(obs, state, start).logits
+        moved_goal = {**obs, "robot": obs["robot"].clone()}
+        moved_goal["robot"][:, 2:4] += 3.0
+        same = net(moved_goal, state, start).logits
+        moved_sub = {**obs, "subgoal": obs["subgoal"] + 1.0}
+        other = net(moved_sub, state, start).logits
+    torch.testing.assert_close(same, ref)
+    assert (other - ref).abs().max() > 1e-4
+    with pytest.raises(ValueError, match="subgoal_lookahead"):
+        make("height", scenario="train", subgoal_lookahead=-1.0)

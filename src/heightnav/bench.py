@@ -102,7 +102,7 @@ def policy_inputs(net, scenario: str, batch: int, seed: int = 0) -> dict:
 
     env = BatchedNavEnv(scenario, num_envs=batch, overrides={**ALL_SENSORS})
     obs, _ = env.reset(seed=seed)
-    obs = PlannerInputs(env, net.obs_keys)(obs)
+    obs = PlannerInputs.for_policy(env, net)(obs)
     return {k: torch.from_numpy(np.ascontiguousarray(obs[k])) for k in net.obs_keys}
 
 

@@ -8,7 +8,8 @@ with.
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -36,10 +37,20 @@ class ActionIntegrator:
 GRAPH_SUFFIXES = (".onnx", ".ts", ".torchscript")
 
 
-def load_runtime(policy: str):
-    """(act(obs, state, start) -> (action, state), initial state, scenario) for a
-    policy file: an exported graph (.onnx via onnxruntime, .ts TorchScript), or a
-    checkpoint (the NumPy runtime for HEIGHT networks, torch for the others)."""
+class Runtime(NamedTuple):
+    act: Callable[[dict, Any, bool], tuple[int, Any]]
+    """act(obs, state, episode_start) -> (greedy action, new state)"""
+    initial_state: Any
+    scenario: Any
+    obs_keys: tuple[str, ...]
+    subgoal_lookahead: float
+    """> 0: the policy steers by an A* sub-goal this far ahead (see HeightNet)."""
+
+
+def load_runtime(policy: str) -> Runtime:
+    """The run-time form of a policy file: an exported graph (.onnx via onnxruntime, .ts
+    TorchScript), or a checkpoint (the NumPy runtime for HEIGHT networks, torch for the
+    others)."""
     from ..policies.height import HeightNet
     from ..rl.checkpoint import load_policy
 
@@ -51,8 +62,10 @@ def load_runtime(policy: str):
         def act_graph(obs, state, start):
             a, s = graph.act(obs, state, np.array([start]))
             return int(a[0]), s
-        return act_graph, graph.initial_state(1), graph.scenario
+        return Runtime(act_graph, graph.initial_state(1), graph.scenario, graph.obs_keys,
+                       graph.subgoal_lookahead)
     net, scenario = load_policy(policy)
+    lookahead = float(getattr(net, "subgoal_lookahead", 0.0))
     if isinstance(net, HeightNet):
         import tempfile
 
@@ -64,22 +77,75 @@ def load_runtime(policy: str):
         def act(obs, state, start):
             a, s = runtime.act(obs, state, np.array([start]))
             return int(a[0]), s
-        return act, runtime.initial_state(1), scenario
+        return Runtime(act, runtime.initial_state(1), scenario, runtime.obs_keys, lookahead)
     import torch
 
     def act_torch(obs, state, start):
         o = {k: torch.from_numpy(obs[k]) for k in net.obs_keys}
         a, _, _, s = net.act(o, state, torch.tensor([start]), deterministic=True)
         return int(a[0]), s
-    return act_torch, net.initial_state(1), scenario
+    return Runtime(act_torch, net.initial_state(1), scenario, tuple(net.obs_keys), lookahead)
+
+
+class SubgoalProvider:
+    """A* on the map (humans ignored) once per goal, then the pure-pursuit point
+    ``lookahead`` ahead of the robot along that path: the ``subgoal`` input, computed as
+    :class:`~heightnav.policies.astar.AStarPurePursuit` computes it in the simulator.
+
+    The grid covers the square ``+-arena_half`` when given (the simulator's frame), else
+    the square around the map's rectangles (a real map's frame), 1 m beyond them."""
+
+    def __init__(self, rects: np.ndarray, robot_radius: float, lookahead: float,
+                 arena_half: float | None = None, resolution: float = 0.1) -> None:
+        from ..policies.astar import GridPlanner
+
+        rects = np.asarray(rects, np.float64).reshape(-1, 5).copy()
+        if arena_half is not None:
+            self.centre = np.zeros(2)
+            half = float(arena_half)
+        elif len(rects):
+            ext = np.abs(rects[:, 2:4]).max(axis=1)[:, None] * np.sqrt(2)
+            lo = (rects[:, :2] - ext).min(axis=0)
+            hi = (rects[:, :2] + ext).max(axis=0)
+            self.centre = (lo + hi) / 2
+            half = float((hi - lo).max() / 2 + 1.0)
+        else:
+            self.centre, half = np.zeros(2), 50.0
+        rects[:, :2] -= self.centre
+        self.rects = rects
+        self.lookahead = float(lookahead)
+        self.grid = GridPlanner(half, robot_radius, resolution)
+        self._cost = self.grid.cell_cost(rects, len(rects))
+        self._key: tuple | None = None
+        self._path = np.zeros((0, 2))
+
+    def reset(self) -> None:
+        self._key = None
+
+    def subgoal(self, position: tuple[float, float], goal: tuple[float, float]) -> np.ndarray:
+        from ..policies.astar import pure_pursuit_subgoal
+
+        p = np.asarray(position, np.float64) - self.centre
+        g = np.asarray(goal, np.float64) - self.centre
+        key = (float(g[0]), float(g[1]))
+        if self._key != key:  # a new goal: plan from here
+            res = self.grid.plan(self.rects, len(self.rects), tuple(p), tuple(g), self._cost)
+            self._path = res.points if res.found else np.stack([p, g])
+            self._key = key
+        return pure_pursuit_subgoal(self._path, p, self.lookahead) + self.centre
 
 
 class Controller:
     def __init__(self, policy: str, rects: np.ndarray, arena_half: float | None = None,
                  velocities: str = "finite_difference") -> None:
-        self.act, self.state0, self.scenario = load_runtime(policy)
+        runtime = load_runtime(policy)
+        self.act, self.state0, self.scenario = runtime.act, runtime.initial_state, \
+            runtime.scenario
         self.observer = DeployObserver(self.scenario, rects, arena_half=arena_half,
                                        velocities=velocities)
+        self.subgoals = (SubgoalProvider(rects, self.scenario.robot.radius,
+                                         runtime.subgoal_lookahead, arena_half)
+                         if "subgoal" in runtime.obs_keys else None)
         self.integrator = ActionIntegrator(self.scenario)
         self.goal_radius = self.scenario.goal_radius
         self.reset()
@@ -89,6 +155,8 @@ class Controller:
         self.rnn_state = self.state0.copy()
         self.start = True
         self.integrator.stop()
+        if getattr(self, "subgoals", None) is not None:
+            self.subgoals.reset()
 
     def goal_reached(self, pose, goal) -> bool:
         return math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= self.goal_radius
@@ -97,6 +165,8 @@ class Controller:
              people: np.ndarray, stamp: float) -> tuple[float, float]:
         obs = self.observer.observation(pose, self.integrator.v, self.integrator.w, goal,
                                         people, stamp)
+        if self.subgoals is not None:
+            obs["subgoal"] = self.subgoals.subgoal(pose[:2], goal)[None].astype(np.float32)
         action, self.rnn_state = self.act(obs, self.rnn_state, self.start)
         self.start = False
         return self.integrator.apply(action)

@@ -37,6 +37,7 @@ def export_height(net: Any, path: str | Path, scenario: dict[str, Any] | None = 
         "rh_size": net.rh_size, "hidden_size": net.hidden_size,
         "conv_strides": [m.stride[0] for m in net.cnn if hasattr(m, "stride")],
         "num_rays": net.cfg.sensors.num_rays,
+        "subgoal_lookahead": net.subgoal_lookahead,
         "scenario": scenario if scenario is not None else net.cfg.to_dict(),
     }
     path = Path(path)
@@ -80,6 +81,9 @@ class NumpyHeightPolicy:
         self.meta = meta
         w = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in weights.items()}
         self.hidden_size = int(meta["hidden_size"])
+        self.subgoal_lookahead = float(meta.get("subgoal_lookahead", 0.0))
+        self.obs_keys = ("robot", "point_cloud", "humans", "human_mask") + (
+            ("subgoal",) if self.subgoal_lookahead > 0 else ())
 
         def lin(name: str) -> tuple[np.ndarray, np.ndarray]:
             return np.ascontiguousarray(w[f"{name}.weight"].T), w[f"{name}.bias"]
@@ -144,8 +148,11 @@ class NumpyHeightPolicy:
              episode_start: np.ndarray | bool = False) -> tuple[np.ndarray, np.ndarray]:
         m = self.meta
         mask = np.asarray(obs["human_mask"], bool)
-        robot, humans = self._features(np.asarray(obs["robot"], np.float64),
-                                       np.asarray(obs["humans"], np.float64))
+        robot = np.asarray(obs["robot"], np.float64)
+        if self.subgoal_lookahead > 0:  # steer by the A* sub-goal (see HeightNet)
+            robot = robot.copy()
+            robot[:, 2:4] = obs["subgoal"]
+        robot, humans = self._features(robot, np.asarray(obs["humans"], np.float64))
         robot_emb = _lin(robot, self.robot_embed, 1)
         v_r = _lin(robot_emb, self.robot_out, 1)
         h = _lin(humans, self.human_embed, 1)

@@ -4,7 +4,9 @@ The exported model is one recurrent step with the memory made explicit, so any r
 (onnxruntime, libtorch, TensorRT) can run it without heightnav's Python classes:
 
 * inputs: the network's observation keys in ``obs_keys`` order (float32, masks bool;
-  shapes of :func:`heightnav.sim.env.observation_shapes` with a leading batch axis),
+  shapes of :func:`heightnav.sim.env.observation_shapes` with a leading batch axis; a
+  sub-goal-steered policy also reads ``subgoal`` (B, 2), world frame, which
+  :class:`heightnav.deploy.controller.SubgoalProvider` makes on the robot),
   then ``state`` (B, hidden) float32 and ``episode_start`` (B,) bool (True zeroes the
   state before the step, as in training);
 * outputs: ``logits`` (B, 9), ``value`` (B,) and ``new_state`` (B, hidden).
@@ -50,9 +52,10 @@ def _step_module(net: Any):
 def _example_inputs(net: Any, scenario: Any, batch: int = 2) -> tuple:
     import torch
 
+    from ..policies.astar import PLANNER_SHAPES
     from ..sim.env import observation_shapes
 
-    shapes = observation_shapes(scenario)
+    shapes = {**observation_shapes(scenario), **PLANNER_SHAPES}
     args = []
     for key in net.obs_keys:
         shape, dtype = shapes[key]
@@ -67,7 +70,9 @@ def _metadata(net: Any, scenario: Any, policy: str) -> str:
     return json.dumps({"format": GRAPH_FORMAT, "policy": policy,
                        "inputs": [*net.obs_keys, "state", "episode_start"],
                        "outputs": ["logits", "value", "new_state"],
-                       "hidden_size": net.hidden_size, "scenario": scenario.to_dict()})
+                       "hidden_size": net.hidden_size,
+                       "subgoal_lookahead": getattr(net, "subgoal_lookahead", 0.0),
+                       "scenario": scenario.to_dict()})
 
 
 def export_graph(checkpoint: str | Path, path: str | Path, fmt: str | None = None) -> Path:
@@ -151,6 +156,7 @@ class GraphPolicy:
         self.meta = meta
         self.obs_keys = tuple(meta["inputs"][:-2])
         self.hidden_size = int(meta["hidden_size"])
+        self.subgoal_lookahead = float(meta.get("subgoal_lookahead", 0.0))
         self.scenario = _from_dict(ScenarioConfig, meta["scenario"], "").validate()
 
     def initial_state(self, batch: int = 1) -> np.ndarray:

@@ -69,7 +69,7 @@ def run_episodes(
         from ..policies.astar import PlannerInputs
 
         drive = NetworkDriver(policy, num_envs, deterministic, bf16)
-        extra = PlannerInputs(env, policy.obs_keys)
+        extra = PlannerInputs.for_policy(env, policy)
     else:
         if hasattr(policy, "bind"):
             policy.bind(env)  # map-based planners read the obstacles of this env

@@ -309,6 +309,7 @@ class PlannerInputs:
 
     def __init__(self, env: Any, keys: tuple[str, ...], lookahead: float = 0.8) -> None:
         self.keys = tuple(k for k in keys if k in PLANNER_KEYS)
+        self.lookahead = float(lookahead)
         self.follower = AStarPurePursuit(env, lookahead=lookahead) if self.keys else None
 
     def bind(self, env: Any) -> None:
@@ -323,3 +324,10 @@ class PlannerInputs:
         if "subgoal" in self.keys:
             obs["subgoal"] = self.follower.subgoals().astype(np.float32)
         return obs
+
+    @classmethod
+    def for_policy(cls, env: Any, policy: Any) -> PlannerInputs:
+        """The inputs ``policy`` reads (its ``obs_keys``), at its ``subgoal_lookahead``
+        (0.8 m, DRL-VO's, for networks without one)."""
+        return cls(env, tuple(getattr(policy, "obs_keys", ())),
+                   getattr(policy, "subgoal_lookahead", 0.0) or 0.8)

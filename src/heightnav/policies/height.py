@@ -59,6 +59,7 @@ class HeightNet(RecurrentActorCritic):
         obstacle_out_size: int = 64,
         point_cloud_scale: float = 5.0,
         attention_out_proj: bool = True,
+        subgoal_lookahead: float = 0.0,
         hidden_size: int = 128,
         head_sizes: tuple[int, ...] = (256, 256),
     ) -> None:
@@ -71,12 +72,24 @@ class HeightNet(RecurrentActorCritic):
             point_cloud_scale: ray distances are divided by this (m) before the CNN.
             attention_out_proj: keep the HH attention's output projection (reference);
                 it is redundant (a Linear follows) and False saves its cost.
+            subgoal_lookahead: > 0 steers by a sub-goal instead of the goal: the point
+                this far (m) ahead along the A* path of the static map (humans ignored),
+                observation key ``subgoal`` (:class:`~heightnav.policies.astar.
+                PlannerInputs`), replaces the goal in the robot state. A global planner
+                with HEIGHT as the local one, the usual set-up on a mapped site: it takes
+                the policy past the dead ends (a goal behind a wall) that the goal
+                direction leads into.
             The size arguments default to the reference network's.
         """
         super().__init__(scenario, hidden_size, head_sizes)
         self.hh_attention = hh_attention
         self.rh_attention = rh_attention
         self.egocentric = egocentric
+        if subgoal_lookahead < 0:
+            raise ValueError(f"subgoal_lookahead={subgoal_lookahead}: must be >= 0")
+        self.subgoal_lookahead = float(subgoal_lookahead)
+        if self.subgoal_lookahead > 0:
+            self.obs_keys = (*type(self).obs_keys, "subgoal")
         self.point_cloud_scale = float(point_cloud_scale)
         self.robot_embed = mlp([7, robot_embed_size])
         self.robot_out = mlp([robot_embed_size, robot_out_size])
@@ -101,6 +114,8 @@ class HeightNet(RecurrentActorCritic):
     def encode(self, obs: dict[str, Tensor]) -> Tensor:
         mask = obs["human_mask"].bool()
         robot, humans = obs["robot"].float(), obs["humans"].float()
+        if self.subgoal_lookahead > 0:
+            robot = torch.cat([robot[:, :2], obs["subgoal"].float(), robot[:, 4:]], dim=1)
         if self.egocentric:
             robot, humans = robot_frame(robot, humans)
         dtype = self.param_dtype

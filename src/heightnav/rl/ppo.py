@@ -116,7 +116,7 @@ class Trainer:
             self._restore(ckpt)
         self.env = BatchedNavEnv(self.scenario, cfg.num_envs, autoreset=True)
         # A* waypoints / pure-pursuit sub-goals for the networks that read them
-        self.planner_inputs = PlannerInputs(self.env, self.net.obs_keys)
+        self.planner_inputs = PlannerInputs.for_policy(self.env, self.net)
         keys = self.net.obs_keys
         shapes = {k: v for k, v in observation_shapes(self.scenario).items() if k in keys}
         shapes.update({k: v for k, v in PLANNER_SHAPES.items() if k in keys})

@@ -1,8 +1,10 @@
 # Map-based: a 2.2 m corridor above a room, joined by one 1.2 m doorway (maps/hallway).
 # The robot drives corridor <-> room or along the corridor; humans walk between the
-# corridor ends and the room. Sensors: the paper's Jackal (120 deg FoV, 1-15 m detection).
-# Everyone is reactive (sees the robot), as people in a real building do; the training
-# arena keeps the paper's 20%, which is what makes it hard.
+# corridor ends and the room. As in the paper's real hallway (Sec. VI and appendix): a low
+# density crowd (1-3 people here, 1-2 there) and detections from a 360 deg lidar
+# (TurtleBot 2i + RPLIDAR + DR-SPAAM), 15 m range. Everyone is reactive (sees the robot),
+# as people in a real building do; the training arena keeps the paper's 20%. For the
+# paper's Jackal camera instead: --set sensors.detection_fov=120 sensors.detection_range_min=1
 # Regions are boxes [x_min, y_min, x_max, y_max] in the map frame (metres).
 name: hallway
 map:
@@ -20,9 +22,9 @@ map:
     - [4.8, 2.6, 7.2, 4.4]    # room, below the doorway
     - [0.6, 0.6, 2.2, 2.0]    # room, lower left
     - [9.8, 1.4, 11.4, 3.0]   # room, lower right
-humans: {count_min: 4, count_max: 7, static_min: 0, static_max: 1,
+humans: {count_min: 1, count_max: 3, static_min: 0, static_max: 1,
          reactive_fraction: 1.0}
 obstacles: {count_min: 0, count_max: 0}
 robot: {goal_dist_min: 5.0, goal_dist_max: 12.0, min_crossed_obstacles: 0}
-sensors: {detection_fov: 120.0, detection_range_min: 1.0, detection_range_max: 15.0,
+sensors: {detection_fov: 360.0, detection_range_min: 0.0, detection_range_max: 15.0,
           max_humans: 9}

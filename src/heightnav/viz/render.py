@@ -179,7 +179,7 @@ def record_episode(env, policy: Any, seed: int, max_steps: int | None = None,
         from ..policies.astar import PlannerInputs
 
         driver = NetworkDriver(policy, 1, deterministic=True)
-        extra = PlannerInputs(env, policy.obs_keys)
+        extra = PlannerInputs.for_policy(env, policy)
         obs = extra(obs)
     elif hasattr(policy, "bind"):
         policy.bind(env)
