@@ -117,21 +117,41 @@ def test_safety_rules(node):
     assert node.reached and node.sent[-1] == (0.0, 0.0)
 
 
-@needs_ckpt
-def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path):
-    seed = next(s for s in range(20) if run_in_process(str(CKPT), "train", s)["outcome"]
+HALLWAY = shipped_checkpoint("height_hallway")
+
+
+def _policy_file(kind, tmp_path):
+    if kind == "train":
+        return CKPT, "train"
+    pytest.importorskip("onnxruntime")
+    pytest.importorskip("onnxscript")
+    from heightnav.deploy.graph import export_graph
+
+    # the hallway policy steers by the A* sub-goal; the node runs it from ONNX
+    return export_graph(HALLWAY, tmp_path / "hallway.onnx"), "hallway"
+
+
+@pytest.mark.parametrize("kind", [
+    pytest.param("train", marks=needs_ckpt),
+    pytest.param("hallway", marks=pytest.mark.skipif(HALLWAY is None,
+                                                     reason="no shipped hallway checkpoint")),
+])
+def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
+    policy, scenario = _policy_file(kind, tmp_path)
+    seed = next(s for s in range(20) if run_in_process(str(policy), scenario, s)["outcome"]
                 == "success")
-    expected = run_in_process(str(CKPT), "train", seed)
+    expected = run_in_process(str(policy), scenario, seed)
     env = {**os.environ, "ROS_DOMAIN_ID": str(40 + os.getpid() % 100)}
     world, result = tmp_path / "world.json", tmp_path / "result.json"
     cli = [sys.executable, "-m", "heightnav.cli", "ros"]
-    bridge = subprocess.Popen([*cli, "bridge", "--seed", str(seed), "--world-out", str(world),
+    bridge = subprocess.Popen([*cli, "bridge", "--scenario", scenario, "--seed", str(seed),
+                               "--world-out", str(world),
                                "--result", str(result), "--duration", "120"], env=env,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     deadline = time.monotonic() + 60
     while not world.exists() and time.monotonic() < deadline:
         time.sleep(0.1)
-    node = subprocess.Popen([*cli, "run", "--policy", str(CKPT), "--world", str(world),
+    node = subprocess.Popen([*cli, "run", "--policy", str(policy), "--world", str(world),
                              "--duration", "120"], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:

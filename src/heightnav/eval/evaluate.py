@@ -83,11 +83,12 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
 
 
 def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success",
-                      episodes: int = 200, scenario: str = "train", num_envs: int = 50,
+                      episodes: int = 200, scenario: Any = None, num_envs: int = 50,
                       progress: bool = True) -> tuple[Path, list[dict[str, Any]]]:
     """The best of the last ``last`` numbered checkpoints of a run (the paper's
     protocol), judged on validation seeds (never the test seeds, so the reported test
-    numbers stay unbiased). ``metric``: success (highest success rate) or return."""
+    numbers stay unbiased) of ``scenario``, by default the run's own training scenario.
+    ``metric``: success (highest success rate) or return."""
     from ..config import VALIDATION_SEED_BASE
 
     folder = Path(run_dir)
@@ -100,6 +101,10 @@ def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success
     key = "success_rate" if metric == "success" else "mean_return"
     seeds = VALIDATION_SEED_BASE + 500_000 + np.arange(episodes)
     scores = []
+    if scenario is None:
+        from ..rl.checkpoint import load_policy
+
+        scenario = load_policy(candidates[-1])[1]
     for path in candidates:
         pol, cfg, _ = _build(str(path), scenario)
         summary = summarize(run_episodes(pol, cfg, seeds, num_envs=num_envs,

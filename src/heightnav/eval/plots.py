@@ -50,8 +50,16 @@ def plot_learning_curve(run_csv: str | Path, out: str | Path,
     ax_s.set_ylim(0, 1)
     ax_s.legend()
     ax_s.grid(alpha=0.3)
-    fig.suptitle("Training on the training distribution (paper reward; the reference curve "
-                 "uses its own reward variant)", fontsize=9)
+    config = Path(run_csv).parent / "config.yaml"
+    scenario = "train"
+    if config.exists():
+        import yaml
+
+        scenario = (yaml.safe_load(config.read_text()) or {}).get("scenario", scenario)
+    title = f"Training on scenario {scenario!r} (paper reward"
+    title += ("; the reference curve uses its own reward variant)" if reference_csv
+              else ")")
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
