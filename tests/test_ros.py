@@ -161,6 +161,7 @@ def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
         node_out, _ = node.communicate(timeout=30)
     print(bridge_out[-2000:], node_out[-2000:])
     assert bridge.returncode == 0, bridge_out
+    assert '"latency_ms_median"' in node_out, node_out  # the node ran and shut down cleanly
     record = json.loads(result.read_text())
     assert record["outcome"] == "success" == expected["outcome"]
     assert record["steps"] == expected["steps"]

@@ -172,14 +172,17 @@ def _cmd_ros(args: argparse.Namespace) -> int:
                 world = json.loads(open(args.world).read())
                 rects, arena = np.array(world["rects"]).reshape(-1, 5), world["arena_half"]
             node = ros_node.PolicyNode(args.policy, args.map, rects, arena)
+            from rclpy.executors import ExternalShutdownException
+
             try:
                 ros_node.spin_until(node, lambda: False, args.duration or 1e12)
-            except KeyboardInterrupt:
-                pass
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass  # Ctrl-C or SIGTERM (rclpy shuts the context down): report and exit
             lat = np.array(node.latencies) * 1e3
             if len(lat):
                 print(json.dumps({"steps": len(lat), "latency_ms_median": float(np.median(lat)),
-                                  "latency_ms_p99": float(np.percentile(lat, 99))}))
+                                  "latency_ms_p99": float(np.percentile(lat, 99))}),
+                      flush=True)
         else:
             node = ros_node.SimBridge(args.scenario, args.seed, args.result, args.world_out)
             ok = ros_node.spin_until(node, lambda: node.record is not None, args.duration or 600)
