@@ -31,6 +31,18 @@ rect_st = st.tuples(
 )
 
 
+def _scene(rects, circles, origin):
+    """Linked vertices of the rectangles plus a 12 m arena, whether the origin is in free
+    space, and the circle centres."""
+    half = 6.0
+    polys = [rect_polygon(*r) for r in rects]
+    polys.append(np.array([(-half, -half), (-half, half), (half, half), (half, -half)]))
+    verts, nxt, _, _, _, count = polygons_to_vertices(polys)
+    rect_arr = np.array(rects, dtype=np.float64).reshape(-1, 5)
+    free = obstacle_distance(origin[0], origin[1], rect_arr, len(rects)) > 0.0
+    return verts, nxt, count, free, np.array(circles, dtype=np.float64).reshape(-1, 2)
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     rects=st.lists(rect_st, min_size=0, max_size=8),
@@ -40,14 +52,8 @@ rect_st = st.tuples(
     n_rays=st.sampled_from([7, 90, 180, 360]),
 )
 def test_scan_equals_brute_force_rays(rects, circles, origin, heading, n_rays):
-    half = 6.0
-    polys = [rect_polygon(*r) for r in rects]
-    polys.append(np.array([(-half, -half), (-half, half), (half, half), (half, -half)]))
-    verts, nxt, _, _, _, count = polygons_to_vertices(polys)
-    rect_arr = np.array(rects, dtype=np.float64).reshape(-1, 5)
+    verts, nxt, count, free, centres = _scene(rects, circles, origin)
     ox, oy = origin
-    free = obstacle_distance(ox, oy, rect_arr, len(rects)) > 0.0
-    centres = np.array(circles, dtype=np.float64).reshape(-1, 2)
     valid = np.ones(len(centres), np.bool_)
     table = ray_table(n_rays)
     dist = np.empty(n_rays)
@@ -74,14 +80,8 @@ def test_scan_equals_brute_force_rays(rects, circles, origin, heading, n_rays):
 def test_occlusion_test_equals_the_brute_force_first_hit(rects, circles, origin, max_range):
     """Detection's occlusion test (early exits, back faces culled from free space) gives
     the brute-force ray's answer for the ray towards each circle's centre."""
-    half = 6.0
-    polys = [rect_polygon(*r) for r in rects]
-    polys.append(np.array([(-half, -half), (-half, half), (half, half), (half, -half)]))
-    verts, nxt, _, _, _, count = polygons_to_vertices(polys)
-    rect_arr = np.array(rects, dtype=np.float64).reshape(-1, 5)
+    verts, nxt, count, free, centres = _scene(rects, circles, origin)
     ox, oy = origin
-    free = obstacle_distance(ox, oy, rect_arr, len(rects)) > 0.0
-    centres = np.array(circles, dtype=np.float64)
     valid = np.ones(len(centres), np.bool_)
     valid[::3] = len(centres) == 1  # some circles absent (never when there is one only)
     for i in np.flatnonzero(valid):

@@ -169,6 +169,21 @@ def cast_ray(ox, oy, dx, dy, verts, nxt, n_verts, circles, radius, circle_valid,
     return best, hit
 
 
+@njit(cache=True, inline="always")
+def _edge(verts, nxt, k):
+    """Endpoints (ax, ay, bx, by) of edge k of the linked polygon vertices."""
+    j = nxt[k]
+    return verts[k, 0], verts[k, 1], verts[j, 0], verts[j, 1]
+
+
+@njit(cache=True, inline="always")
+def _back_face(ox, oy, ax, ay, bx, by):
+    """The origin lies strictly left of edge a->b, i.e. inside its solid side (solid is
+    left of every edge: CCW obstacles, CW arena); a ray from free space cannot hit such an
+    edge first."""
+    return (bx - ax) * (oy - ay) - (by - ay) * (ox - ax) > 0.0
+
+
 @leaf
 def first_hit_is(i, ox, oy, dx, dy, verts, nxt, n_verts, in_free_space, circles, radius,
                  circle_valid, n_circles, max_range):
@@ -185,13 +200,9 @@ def first_hit_is(i, ox, oy, dx, dy, verts, nxt, n_verts, in_free_space, circles,
         if t < t_i or (t == t_i and k < i):
             return False
     for k in range(n_verts):
-        j = nxt[k]
-        ax = verts[k, 0]
-        ay = verts[k, 1]
-        bx = verts[j, 0]
-        by = verts[j, 1]
-        if in_free_space and (bx - ax) * (oy - ay) - (by - ay) * (ox - ax) > 0.0:
-            continue  # back face
+        ax, ay, bx, by = _edge(verts, nxt, k)
+        if in_free_space and _back_face(ox, oy, ax, ay, bx, by):
+            continue
         if ray_segment(ox, oy, dx, dy, ax, ay, bx, by) <= t_i:
             return False
     return True
@@ -276,13 +287,9 @@ def scan_segments(ox, oy, heading, table, verts, nxt, n_verts, in_free_space, ou
     cos_h = math.cos(heading)
     sin_h = math.sin(heading)
     for e in range(n_verts):
-        j = nxt[e]
-        ax = verts[e, 0]
-        ay = verts[e, 1]
-        bx = verts[j, 0]
-        by = verts[j, 1]
-        if in_free_space and (bx - ax) * (oy - ay) - (by - ay) * (ox - ax) > 0.0:
-            continue  # back face
+        ax, ay, bx, by = _edge(verts, nxt, e)
+        if in_free_space and _back_face(ox, oy, ax, ay, bx, by):
+            continue
         a0 = fast_atan2(ay - oy, ax - ox) - heading
         a1 = fast_atan2(by - oy, bx - ox) - heading
         diff = _wrap_2pi(a1 - a0)  # in [0, 2pi)
