@@ -59,7 +59,7 @@ def _step_kernel(state_fields, params, layout, actions, new_vel, rewards, termin
     (~10 us for State or Params) than for a plain tuple, as much as a few envs' work at
     every step: State, Params and the map layout come as plain tuples and are rebuilt
     here. (A structured array would be cheaper to pass, but its fields are memory loads
-    the compiler cannot keep in registers: 15% slower steps.)"""
+    the compiler cannot keep in registers: 19% slower steps.)"""
     S = State(*state_fields)
     P = Params(*params)
     L = MapLayout(*layout)
