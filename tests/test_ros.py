@@ -166,3 +166,25 @@ def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
     assert record["outcome"] == "success" == expected["outcome"]
     assert record["steps"] == expected["steps"]
     assert math.isclose(record["path_length"], expected["path_length"], rel_tol=1e-9)
+
+
+@pytest.mark.skipif(HALLWAY is None, reason="no shipped hallway checkpoint")
+def test_node_loads_a_map_by_name_and_plans_subgoals_on_it():
+    """``--map hallway``: the node's obstacles are the map file's rectangles (map frame)
+    and a sub-goal-steered policy gets its A* planner on that map."""
+    from heightnav.sim.maps import MAP_DIR, load_map, occupancy_to_rects
+
+    os.environ["ROS_DOMAIN_ID"] = "92"
+    rclpy.init()
+    try:
+        n = PolicyNode(str(HALLWAY), map_yaml="hallway")
+        s = n.ctrl.observer.state
+        expected = occupancy_to_rects(load_map(MAP_DIR / "hallway.yaml"))
+        np.testing.assert_array_equal(s.rects[0, :s.n_rects[0]], expected)
+        assert n.ctrl.subgoals is not None
+        # from the corridor's left end to the room: the sub-goal leads towards the doorway
+        sub = n.ctrl.subgoals.subgoal((1.0, 6.3), (10.5, 2.5))
+        assert 1.0 < sub[0] < 6.6 and abs(np.hypot(sub[0] - 1.0, sub[1] - 6.3) - 1.5) < 0.3
+        n.destroy_node()
+    finally:
+        rclpy.shutdown()

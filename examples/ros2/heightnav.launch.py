@@ -22,6 +22,7 @@ PARAMETERS = {
     "stale_timeout": "0.5",
     "watchdog_rate": "10.0",
     "sync_tolerance": "0.02",
+    "map_min_blob_cells": "3",
 }
 
 

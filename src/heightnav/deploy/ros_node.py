@@ -70,7 +70,9 @@ class PolicyNode(Node):
             if map_yaml is None:
                 raise ValueError("the policy node needs a map (--map) or a world (--world)")
             grid = load_map(resolve_map_file(map_yaml))  # a path, or a shipped map's name
-            rects = occupancy_to_rects(grid, clean_occupancy(grid.occupied, 3))
+            min_cells = int(p("map_min_blob_cells", 3).value)  # specks dropped (0: none)
+            occupied = clean_occupancy(grid.occupied, min_cells) if min_cells else grid.occupied
+            rects = occupancy_to_rects(grid, occupied)
         self.ctrl = Controller(policy, rects, arena_half)
         self.goal_radius = float(p("goal_radius", self.ctrl.goal_radius).value)
         self.odom: tuple[float, float, float, float] | None = None  # x, y, yaw, stamp
