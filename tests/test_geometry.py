@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 from heightnav.sim.geometry import (
     cast_ray,
     cast_scan,
-    first_hit_is,
     obstacle_distance,
     ray_direction,
     ray_table,
@@ -67,33 +66,6 @@ def test_scan_equals_brute_force_rays(rects, circles, origin, heading, n_rays):
             ref_d, ref_h = cast_ray(ox, oy, dx, dy, verts, nxt, count, centres, 0.3, valid,
                                     len(centres), 25.0)
             assert dist[k] == ref_d and hit[k] == ref_h, (k, dist[k], ref_d, hit[k], ref_h)
-
-
-@settings(max_examples=80, deadline=None)
-@given(
-    rects=st.lists(rect_st, min_size=0, max_size=8),
-    circles=st.lists(st.tuples(st.floats(-5.5, 5.5), st.floats(-5.5, 5.5)), min_size=1,
-                     max_size=8),
-    origin=st.tuples(st.floats(-5.8, 5.8), st.floats(-5.8, 5.8)),
-    max_range=st.sampled_from([3.0, 25.0]),
-)
-def test_occlusion_test_equals_the_brute_force_first_hit(rects, circles, origin, max_range):
-    """Detection's occlusion test (early exits, back faces culled from free space) gives
-    the brute-force ray's answer for the ray towards each circle's centre."""
-    verts, nxt, count, free, centres = _scene(rects, circles, origin)
-    ox, oy = origin
-    valid = np.ones(len(centres), np.bool_)
-    valid[::3] = len(centres) == 1  # some circles absent (never when there is one only)
-    for i in np.flatnonzero(valid):
-        d = math.hypot(centres[i, 0] - ox, centres[i, 1] - oy)
-        if d < 1e-9:
-            continue
-        dx, dy = (centres[i, 0] - ox) / d, (centres[i, 1] - oy) / d
-        _, first = cast_ray(ox, oy, dx, dy, verts, nxt, count, centres, 0.3, valid,
-                            len(centres), max_range)
-        for flag in ([True, False] if free else [False]):
-            assert first_hit_is(i, ox, oy, dx, dy, verts, nxt, count, flag, centres, 0.3,
-                                valid, len(centres), max_range) == (first == i)
 
 
 def _point_in_convex(poly, x, y):

@@ -155,7 +155,7 @@ class Controller:
         self.rnn_state = self.state0.copy()
         self.start = True
         self.integrator.stop()
-        if getattr(self, "subgoals", None) is not None:
+        if self.subgoals is not None:
             self.subgoals.reset()
 
     def goal_reached(self, pose, goal) -> bool:

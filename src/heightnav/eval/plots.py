@@ -60,6 +60,13 @@ def plot_learning_curve(run_csv: str | Path, out: str | Path,
     title += ("; the reference curve uses its own reward variant)" if reference_csv
               else ")")
     fig.suptitle(title, fontsize=9)
+    return save_figure(fig, out)
+
+
+def save_figure(fig, out: str | Path) -> Path:
+    """Lay out, write (creating the folder) and close a matplotlib figure."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

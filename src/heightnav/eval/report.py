@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .evaluate import TABLE_SCENARIOS
+from .plots import save_figure
 
 # column -> (label, higher is better?)
 COLUMNS = {
@@ -135,12 +136,7 @@ def plot_bars(rows: list[dict[str, Any]], out: str | Path) -> Path:
         ax.set_ylim(0, 1)
         ax.grid(axis="y", alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def report(paths: list[str | Path], out_dir: str | Path | None = None) -> str:

@@ -309,7 +309,6 @@ class PlannerInputs:
 
     def __init__(self, env: Any, keys: tuple[str, ...], lookahead: float = 0.8) -> None:
         self.keys = tuple(k for k in keys if k in PLANNER_KEYS)
-        self.lookahead = float(lookahead)
         self.follower = AStarPurePursuit(env, lookahead=lookahead) if self.keys else None
 
     def bind(self, env: Any) -> None:

@@ -184,30 +184,6 @@ def _back_face(ox, oy, ax, ay, bx, by):
     return (bx - ax) * (oy - ay) - (by - ay) * (ox - ax) > 0.0
 
 
-@leaf
-def first_hit_is(i, ox, oy, dx, dy, verts, nxt, n_verts, in_free_space, circles, radius,
-                 circle_valid, n_circles, max_range):
-    """``cast_ray(...)[1] == i`` (circle i is what the ray hits first, ties resolved as
-    there), answered with early exits and, from free space, front faces only (as in
-    :func:`scan_segments`): the occlusion test of detection."""
-    t_i = ray_circle(ox, oy, dx, dy, circles[i, 0], circles[i, 1], radius)
-    if not t_i < max_range:
-        return False
-    for k in range(n_circles):
-        if k == i or not circle_valid[k]:
-            continue
-        t = ray_circle(ox, oy, dx, dy, circles[k, 0], circles[k, 1], radius)
-        if t < t_i or (t == t_i and k < i):
-            return False
-    for k in range(n_verts):
-        ax, ay, bx, by = _edge(verts, nxt, k)
-        if in_free_space and _back_face(ox, oy, ax, ay, bx, by):
-            continue
-        if ray_segment(ox, oy, dx, dy, ax, ay, bx, by) <= t_i:
-            return False
-    return True
-
-
 def ray_table(n_rays: int) -> np.ndarray:
     """(n_rays, 2) unit directions of a full scan relative to the heading: ray k at
     angle k * 2pi / n_rays (counter-clockwise)."""

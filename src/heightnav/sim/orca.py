@@ -164,18 +164,12 @@ def _obstacle_lines(px, py, vx, vy, radius, max_speed, time_horizon_obst, verts,
             continue
         ex = bx - ax
         ey = by - ay
-        # squared distance to the segment (RVO2's distSqPointLineSegment); the division
-        # is skipped for edges whose line is already out of range (most of them)
-        dot = (px - ax) * ex + (py - ay) * ey
-        len_sq = ex * ex + ey * ey
-        if dot < 0.0:
+        r = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+        if r < 0.0:
             d = (px - ax) ** 2 + (py - ay) ** 2
-        elif dot > len_sq:
+        elif r > 1.0:
             d = (px - bx) ** 2 + (py - by) ** 2
-        elif left_of * left_of >= range_sq * len_sq:
-            continue
         else:
-            r = dot / len_sq
             d = (px - ax - r * ex) ** 2 + (py - ay - r * ey) ** 2
         if d < range_sq:
             i = n_nb

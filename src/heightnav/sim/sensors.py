@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .geometry import first_hit_is, obstacle_distance, scan_circles, scan_segments, wall_distance
+from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
 from .jit import leaf
 from .rng import normal
 
@@ -110,9 +110,9 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
             if abs(rel) > P.detect_half_fov + 1e-12:
                 continue
             if P.occlusion and not seen[i] and d > 1e-9:
-                if not first_hit_is(i, rx, ry, dx / d, dy / d, S.verts[b], S.nxt[b],
-                                    S.n_verts[b], free, S.pos[b], hr, S.active[b], H,
-                                    P.ray_range):
+                _, first = cast_ray(rx, ry, dx / d, dy / d, S.verts[b], S.nxt[b],
+                                    S.n_verts[b], S.pos[b], hr, S.active[b], H, P.ray_range)
+                if first != i:
                     continue
             k = n_seen
             while k > 0 and d < order_d[k - 1]:
