@@ -59,4 +59,4 @@ def test_default_config_is_the_paper_setting():
     assert cfg.world.arena_size == 12.0 and cfg.world.max_steps == 491
     assert cfg.robot.radius == 0.2 and cfg.humans.radius == 0.3
     assert cfg.sensors.num_rays == 180 and cfg.sensors.ray_range == 25.0
-    assert cfg.goal_radius == cfg.robot.radius
+    assert cfg.goal_radius == 0.3  # the reference's success radius (crowd_sim.py:83)

@@ -13,7 +13,8 @@ def test_check_env_passes():
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     assert set(obs) == {"robot", "point_cloud", "humans", "human_mask"}
-    assert obs["point_cloud"].shape == (180,) and obs["humans"].shape == (9, 4)
+    # 9 dynamic + 2 static humans at most
+    assert obs["point_cloud"].shape == (180,) and obs["humans"].shape == (11, 4)
 
 
 def test_single_env_ends_and_requires_reset():
@@ -34,7 +35,7 @@ def test_make_vec_gives_the_batched_engine_with_same_step_autoreset():
     assert isinstance(venv.unwrapped.engine, BatchedNavEnv)
     assert venv.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.SAME_STEP
     obs, info = venv.reset(seed=10)
-    assert obs["humans"].shape == (8, 9, 4)
+    assert obs["humans"].shape == (8, 11, 4)
     first_pc = obs["point_cloud"].copy()
     for _ in range(4):
         obs, rew, term, trunc, infos = venv.step(np.full(8, 4))

@@ -66,7 +66,7 @@ def test_padded_slots_never_reach_the_output(name):
     changed = {k: v.clone() for k, v in obs.items()}
     changed["humans"][:, 4:] = torch.from_numpy(
         rng.normal(0, 50, changed["humans"][:, 4:].shape).astype(np.float32))
-    perm = torch.tensor([0, 1, 2, 3, 8, 6, 5, 7, 4])
+    perm = torch.tensor([0, 1, 2, 3, 8, 6, 10, 5, 7, 4, 9])
     changed["humans"] = changed["humans"][:, perm]
     out = _step(net, changed)
     torch.testing.assert_close(out.logits, ref.logits, rtol=0, atol=0)
@@ -91,7 +91,7 @@ def test_reordering_visible_humans_leaves_the_output_unchanged(name):
     rng = np.random.default_rng(1)
     obs = _with_humans(_obs(net), 6, rng)
     ref = _step(net, obs)
-    perm = torch.tensor([5, 3, 0, 4, 1, 2, 6, 7, 8])
+    perm = torch.tensor([5, 3, 0, 4, 1, 2, 6, 7, 8, 9, 10])
     shuffled = dict(obs)
     shuffled["humans"] = obs["humans"][:, perm]
     out = _step(net, shuffled)
@@ -111,7 +111,7 @@ def test_visible_humans_do_change_the_output():
 
 
 @pytest.mark.parametrize("name", HUMAN_SET)
-@pytest.mark.parametrize("visible", [0, 1, 9])
+@pytest.mark.parametrize("visible", [0, 1, 11])
 @pytest.mark.parametrize("batch", [1, 256])
 def test_shapes_and_finiteness_for_any_number_of_humans(name, visible, batch):
     net = _net(name)
@@ -128,7 +128,7 @@ def test_attention_weights_are_exposed_and_respect_the_mask():
     obs = _with_humans(_obs(net), 3, np.random.default_rng(4))
     _step(net, obs)
     rh, hh = net.last_attention["rh"], net.last_attention["hh"]
-    assert rh.shape == (8, 9) and hh.shape == (8, 9, 9)
+    assert rh.shape == (8, 11) and hh.shape == (8, 11, 11)
     torch.testing.assert_close(rh.sum(-1), torch.ones(8))
     assert (rh[:, 3:] == 0).all() and (hh[:, :, 3:] == 0).all()
 

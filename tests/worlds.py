@@ -9,14 +9,22 @@ from heightnav.sim.env import BatchedNavEnv
 from heightnav.sim.state import SO_D0, SO_HEAD0, SO_THETA
 from heightnav.sim.world import build_static
 
+# the ideal robot: executed motion = the command, success at the robot radius; worlds
+# that check exact geometry use it (test_fidelity.py checks the TurtleBot wheels)
+IDEAL_ROBOT = {"robot.kinematics": "unicycle", "robot.wheel_noise_std": 0.0,
+               "robot.start_delay_steps": 0, "robot.command_delay_steps": 0,
+               "reward.goal_radius": 0.0}
+
 
 def custom_world(name, rects, start, goal, theta, human=None, static_human=False,
-                 max_steps=400):
+                 max_steps=400, ideal_robot=True):
     """One env with a hand-made map, robot start/goal and at most one human."""
     count = 1 if human is not None else 0
     overrides = {"humans.count_min": count, "humans.count_max": count, "humans.static_max": 0,
+                 "humans.static_added": False,
                  "sensors.max_humans": 1, "obstacles.count_min": 0, "obstacles.count_max": 4,
-                 "world.max_steps": max_steps, **sensor_overrides(name)}
+                 "world.max_steps": max_steps, **sensor_overrides(name),
+                 **(IDEAL_ROBOT if ideal_robot else {})}
     env = BatchedNavEnv("train", 1, overrides=overrides, autoreset=False)
     env.reset(seed=0)
     s = env.state

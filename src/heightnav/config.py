@@ -5,8 +5,11 @@ loaded from YAML (``scenarios/*.yaml`` or any path), optionally overridden with
 ``section.field=value`` strings, and validated at load time: a bad value fails
 with a :class:`ConfigError` that names the field and the value.
 
-Defaults are the HEIGHT paper's training distribution (Sec. III, V-A) with the
-numbers the reference implementation fixes (``shared/reference/NOTES.md``).
+Defaults are the world that produced the HEIGHT paper's Table II: its training
+distribution (Sec. III, V-A) as the authors' simulator (CrowdNav_HEIGHT) draws it, with
+its TurtleBot 2 wheel model. Every choice where heightnav once differed is a field with
+the reference's value as default; ``docs/fidelity.md`` lists each with the setting that
+restores the other choice.
 """
 
 from __future__ import annotations
@@ -41,13 +44,18 @@ class WorldConfig:
 @dataclass
 class HumanConfig:
     count_min: int = 5
-    """Minimum number of humans (dynamic + static) in an episode."""
+    """Minimum number of humans in an episode: dynamic + static, or dynamic only when
+    ``static_added``."""
     count_max: int = 9
-    """Maximum number of humans in an episode."""
+    """Maximum number of humans in an episode (see ``count_min``)."""
     static_min: int = 0
-    """Minimum number of static humans among them."""
+    """Minimum number of static humans (among ``count_*``, or on top with ``static_added``)."""
     static_max: int = 2
-    """Maximum number of static humans among them."""
+    """Maximum number of static humans."""
+    static_added: bool = True
+    """True: the static humans come on top of count_min..count_max dynamic ones, as the
+    reference draws them (7+-2 dynamic plus 1+-1 static, ``config.py:110-115``); False:
+    they are counted among count_min..count_max."""
     radius: float = 0.3
     """The one body radius of a human: used by ORCA, collisions, sensing and rendering."""
     pref_speed_min: float = 0.4
@@ -58,8 +66,24 @@ class HumanConfig:
     """Probability that a dynamic human sees the robot as an ORCA agent."""
     circle_radius: float = 4.0
     """Radius of the circle-crossing circle on which dynamic humans start (m)."""
-    circle_noise: float = 0.5
-    """Uniform noise (+-m) added to start and goal positions on the circle."""
+    circle_noise: float = 2.0
+    """Uniform noise (+-m, per axis) added to start positions on the circle (reference 2 m,
+    ``crowd_sim_var_human.py:230-237``)."""
+    mirror_goal: bool = True
+    """True: a dynamic human's first goal is exactly -start (reference); False: the
+    opposite circle point with its own noise."""
+    static_on_circle: bool = True
+    """True: static humans stand on the crossing circle (with circle_noise), as in the
+    reference; False: anywhere free."""
+    start_clearance: float = 3.0
+    """Minimum distance from a dynamic human's start to the robot's start (m); reference 3.
+    Bodies always keep at least 0.3 m between surfaces. Not used with map.human_regions."""
+    static_start_clearance: float = 1.5
+    """Minimum distance from a static human to the robot's start (m); reference 1.5."""
+    new_goal: str = "circle"
+    """Goal a dynamic human gets on arrival or when stuck: 'uniform' (anywhere free) or
+    'circle' (a random circle point plus U(0, circle_noise) per axis, the reference's rule,
+    ``crowd_sim_tb2.py:1061-1083``)."""
     goal_tolerance: float = 0.3
     """A dynamic human closer than this to its goal gets a new random goal."""
     stuck_window: int = 20
@@ -98,6 +122,12 @@ class ObstacleConfig:
     """Width and length are clipped to at most this (m)."""
     min_gap: float = 1.0
     """Wanted free gap between obstacles (m); halved after failed tries (counted)."""
+    placement: str = "corner"
+    """'inside': centres uniform with the rectangle fully inside the arena; 'corner': the
+    lower-left corner uniform in corner_range per axis (reference, ``crowd_sim.py:501``),
+    so obstacles bunch towards the centre and may reach past the walls."""
+    corner_range: list[float] = field(default_factory=lambda: [-5.5, 3.5])
+    """[low, high] of the lower-left corner with placement 'corner' (m)."""
     rotate: bool = False
     """Rotate rectangles uniformly; the reference keeps them axis-aligned."""
     max_placement_tries: int = 50
@@ -120,25 +150,44 @@ class RobotConfig:
     """Minimum start-goal distance (m)."""
     goal_dist_max: float = 6.0
     """Maximum start-goal distance (m)."""
+    start_goal_box: float = 4.0
+    """> 0: start and goal are each uniform in [-start_goal_box, start_goal_box]^2 and
+    redrawn until goal_dist_min..max apart (reference 4 m, ``config.py:384-389``; kept
+    inside a smaller arena; map start regions take precedence); 0: the start anywhere
+    free and the goal in a random direction."""
     min_crossed_obstacles: int = 0
     """Wanted number of obstacles the start-goal segment crosses (reference: 4);
     when it cannot be met the rule is dropped and the fallback is counted."""
     max_placement_tries: int = 200
     """Tries to place start and goal before falling back (counted)."""
-    kinematics: str = "unicycle"
-    """'unicycle' (differential drive, paper) or 'bicycle' (sim2real variant)."""
-    wheel_noise_std: float = 0.0
-    """Std of per-wheel speed noise (m/s); the reference uses 0.15."""
-    start_delay_steps: int = 0
+    kinematics: str = "diff_drive"
+    """How the commanded (v, w) becomes motion: 'unicycle' (ideal: executed = commanded),
+    'diff_drive' (two wheels: each wheel's speed clipped to wheel_speed_max, then wheel
+    noise; the TurtleBot 2 of the reference, ``crowd_sim_tb2.py:857-866``) or 'bicycle'
+    (car-like sim2real variant)."""
+    wheel_radius: float = 0.035
+    """diff_drive: wheel radius (m); TurtleBot 2 (Kobuki) 0.035."""
+    wheel_speed_max: float = 11.5
+    """diff_drive: each wheel's speed limit (rad/s); the reference's 11.5 gives
+    |v| + track_width/2 * |w| <= 0.4025 m/s. 0: no limit."""
+    wheel_noise_std: float = 0.15
+    """Std of per-wheel speed noise (rad/s, added after the clip; reference 0.15, i.e.
+    ~0.005 m/s at the wheel rim). Used by 'unicycle' and 'diff_drive'."""
+    start_delay_steps: int = 2
     """Steps at the episode start during which the robot outputs zero velocity (reference 2)."""
     track_width: float = 0.23
-    """Distance between the wheels for the wheel-noise model (m)."""
+    """Distance between the wheels (m): the wheel model and the wheel noise."""
     wheelbase: float = 0.42
     """Bicycle model: wheelbase (m)."""
     max_steering: float = 0.6
     """Bicycle model: steering angle limit (rad)."""
-    command_delay_steps: int = 0
-    """Bicycle model: steps between a command and its effect."""
+    command_delay_steps: int = 1
+    """Steps between a command and its effect (every kinematics; the reference's PyBullet
+    motors and pose read-out make the motion trail the command by one step)."""
+    observation_delay_steps: int = 0
+    """The robot's pose in the observation (and the frame of humans and rays) is this many
+    steps old. The reference's is 1, but it also checks collisions on that old pose, so
+    the whole loop there equals command_delay_steps=1 with no observation delay."""
 
 
 @dataclass
@@ -155,6 +204,10 @@ class SensorConfig:
     """Humans farther than this are not detected (m)."""
     occlusion: bool = True
     """A human is detected only if some ray from the robot hits it first."""
+    detection_center_ray: bool = False
+    """With occlusion: a human no scan ray hits first still counts as detected when the
+    ray towards its centre reaches it first (easier than the reference, which uses the
+    scan rays alone, ``crowd_sim_tb2.py:79-82,415-434``)."""
     max_humans: int = 0
     """Padded size of the human set; 0 means humans.count_max."""
     position_noise_std: float = 0.0
@@ -183,14 +236,18 @@ class SensorConfig:
 class RewardConfig:
     variant: str = "paper"
     """'paper' (eq. 1-3) or 'reference' (the authors' code: progress 2x clipped to
-    +-0.1, discomfort for humans only, and a reversing penalty; its magnitude is not
-    recorded, so heightnav uses -2 * time_penalty * |v| / max_speed while v < 0)."""
+    +-0.1, discomfort for humans only)."""
+    reverse_scale: float = 0.1
+    """Reversing penalty -reverse_scale * |v| on every step with commanded v < 0 (reference
+    0.1, ``config.py:364-365``: the authors trained with it; without it a policy learns to
+    drive backwards). 0: the paper's terms alone."""
     goal_reward: float = 20.0
     """Reward on reaching the goal."""
     collision_penalty: float = -20.0
     """Reward on a collision."""
-    goal_radius: float = 0.0
-    """Success when the goal is closer than this (m); 0 means the robot radius (paper)."""
+    goal_radius: float = 0.3
+    """Success when the goal is closer than this (m); the reference's 0.3
+    (``crowd_sim.py:83``); 0 means the robot radius (the paper's text)."""
     discomfort_dist: float = 0.25
     """Distance under which closeness to humans/obstacles is penalized (m)."""
     potential_scale: float = 4.0
@@ -234,9 +291,22 @@ class ScenarioConfig:
 
     # ---- derived sizes (not settings) -------------------------------------------------
     @property
+    def start_goal_box(self) -> float:
+        """Half side of the robot's start/goal box, kept inside the arena (0: off)."""
+        if self.robot.start_goal_box <= 0:
+            return 0.0
+        return min(self.robot.start_goal_box, self.world.arena_size / 2 - self.robot.radius - 0.05)
+
+    @property
+    def human_capacity(self) -> int:
+        """Most humans (dynamic + static) an episode can hold."""
+        h = self.humans
+        return h.count_max + (h.static_max if h.static_added else 0)
+
+    @property
     def max_humans(self) -> int:
         """Padded size of the observed human set."""
-        return self.sensors.max_humans or self.humans.count_max
+        return self.sensors.max_humans or self.human_capacity
 
     @property
     def goal_radius(self) -> float:
@@ -449,6 +519,12 @@ def _validate(cfg: ScenarioConfig) -> None:
         ("robot.wheel_noise_std", r.wheel_noise_std),
         ("robot.start_delay_steps", r.start_delay_steps),
         ("robot.command_delay_steps", r.command_delay_steps),
+        ("robot.observation_delay_steps", r.observation_delay_steps),
+        ("robot.wheel_speed_max", r.wheel_speed_max),
+        ("robot.start_goal_box", r.start_goal_box),
+        ("humans.start_clearance", h.start_clearance),
+        ("humans.static_start_clearance", h.static_start_clearance),
+        ("reward.reverse_scale", rw.reverse_scale),
         ("robot.delta_speed", r.delta_speed),
         ("robot.delta_rotation", r.delta_rotation),
         ("sensors.detection_range_min", s.detection_range_min),
@@ -474,8 +550,14 @@ def _validate(cfg: ScenarioConfig) -> None:
         ),
     ]:
         _check(lo <= hi, lo_name, lo, f"min > max ({hi_name}={hi!r})")
-    _check(h.static_min <= h.count_min, "humans.static_min", h.static_min,
+    _check(h.static_added or h.static_min <= h.count_min, "humans.static_min", h.static_min,
            f"more static humans than humans (humans.count_min={h.count_min})")
+    _check(h.new_goal in ("uniform", "circle"), "humans.new_goal", h.new_goal,
+           "must be 'uniform' or 'circle'")
+    _check(o.placement in ("inside", "corner"), "obstacles.placement", o.placement,
+           "must be 'inside' or 'corner'")
+    _check(len(o.corner_range) == 2 and o.corner_range[0] < o.corner_range[1],
+           "obstacles.corner_range", o.corner_range, "expected [low, high] with low < high")
     _check(0.0 <= h.reactive_fraction <= 1.0, "humans.reactive_fraction", h.reactive_fraction,
            "must be in [0, 1]")
     _check(h.stuck_window >= 1, "humans.stuck_window", h.stuck_window, "must be >= 1")
@@ -487,8 +569,9 @@ def _validate(cfg: ScenarioConfig) -> None:
            "must be >= 1")
     _check(r.max_placement_tries >= 1, "robot.max_placement_tries", r.max_placement_tries,
            "must be >= 1")
-    _check(r.kinematics in ("unicycle", "bicycle"), "robot.kinematics", r.kinematics,
-           "must be 'unicycle' or 'bicycle'")
+    _check(r.kinematics in ("unicycle", "diff_drive", "bicycle"), "robot.kinematics",
+           r.kinematics, "must be 'unicycle', 'diff_drive' or 'bicycle'")
+    _check(r.wheel_radius > 0, "robot.wheel_radius", r.wheel_radius, "must be > 0")
     _check(rw.variant in ("paper", "reference"), "reward.variant", rw.variant,
            "must be 'paper' or 'reference'")
     _check(r.wheelbase > 0, "robot.wheelbase", r.wheelbase, "must be > 0")
@@ -498,17 +581,24 @@ def _validate(cfg: ScenarioConfig) -> None:
     _check(s.num_rays >= 1, "sensors.num_rays", s.num_rays, "must be >= 1")
     _check(s.grid_size >= 1, "sensors.grid_size", s.grid_size, "must be >= 1")
     if s.max_humans:
-        _check(s.max_humans >= h.count_max, "sensors.max_humans", s.max_humans,
-               f"smaller than humans.count_max={h.count_max}: humans would be dropped")
+        _check(s.max_humans >= cfg.human_capacity, "sensors.max_humans", s.max_humans,
+               f"smaller than the {cfg.human_capacity} humans an episode can hold: "
+               "humans would be dropped")
 
     if cfg.map.file:
         _validate_map(cfg)
     # geometry: does everything fit?
     half = w.arena_size / 2
-    circle_fits = h.circle_radius + h.circle_noise + h.radius < half
+    # the circle itself must fit; noisy positions outside the arena are redrawn
+    circle_fits = h.circle_radius + h.radius < half
     _check(bool(cfg.map.human_regions) or circle_fits, "humans.circle_radius", h.circle_radius,
-           f"circle (plus noise and radius) does not fit in the arena "
+           f"circle (plus the human radius) does not fit in the arena "
            f"(world.arena_size={w.arena_size})")
+    if r.start_goal_box > 0 and not cfg.map.robot_start_regions:
+        box = cfg.start_goal_box
+        _check(r.goal_dist_min < 2 * math.sqrt(2) * box, "robot.goal_dist_min",
+               r.goal_dist_min, f"no two points of the start/goal box are that far apart "
+               f"(robot.start_goal_box={r.start_goal_box}, {box:.2f} m in this arena)")
     inner = w.arena_size - 2 * r.radius
     _check(r.goal_dist_min < inner * math.sqrt(2), "world.arena_size", w.arena_size,
            f"arena too small for robot.goal_dist_min={r.goal_dist_min}")
@@ -519,7 +609,7 @@ def _validate(cfg: ScenarioConfig) -> None:
     _check(o.count_max * footprint <= w.arena_size**2, "obstacles.count_max", o.count_max,
            f"more obstacles than can be placed in a {w.arena_size} m arena")
     body = (2 * h.radius) ** 2
-    _check(h.count_max * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,
+    _check(cfg.human_capacity * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,
            f"more humans than can be placed in a {w.arena_size} m arena")
 
 

@@ -60,7 +60,8 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     mean, sem = mean_and_sem([float(r["return"]) for r in records])
     out["mean_return"], out["mean_return_sem"] = mean, sem
     # social and smoothness metrics (all episodes; see docs/metrics.md)
-    for key in ("intrusion_ratio", "personal_space_ratio", "mean_jerk", "path_irregularity"):
+    for key in ("intrusion_ratio", "personal_space_ratio", "mean_jerk", "path_irregularity",
+                "reverse_fraction"):
         vals = [float(r[key]) for r in records if key in r]
         out[key], out[key + "_sem"] = mean_and_sem(vals)
     dists = [float(r["min_human_dist"]) for r in records

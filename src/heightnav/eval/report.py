@@ -23,6 +23,7 @@ COLUMNS = {
     "timeout_rate": ("Timeout", False),
     "nav_time": ("Nav. time (s)", False),
     "path_length": ("Path (m)", False),
+    "reverse_fraction": ("Reverse", False),
 }
 
 
@@ -40,6 +41,16 @@ def load_results(paths: list[str | Path]) -> list[dict[str, Any]]:
     return out
 
 
+# heightnav's DWA and ORCA are tuned planners, much stronger than the paper's baselines:
+# every table says which is which
+METHOD_LABELS = {"dwa": "DWA (tuned)", "orca": "ORCA (tuned)",
+                 "dwa_reference": "DWA (paper's)", "orca_reference": "ORCA (paper's)"}
+
+
+def method_label(name: str) -> str:
+    return METHOD_LABELS.get(name, name)
+
+
 def table_rows(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (scenario, method) with the table's columns and bold flags."""
     scenarios = [s for s in TABLE_SCENARIOS if any(s in r["scenarios"] for r in results)]
@@ -53,7 +64,7 @@ def table_rows(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
             if vals:
                 best[col] = max(vals) if higher else min(vals)
         for name, m in group:
-            row = {"scenario": scen, "method": name, "episodes": m.get("episodes")}
+            row = {"scenario": scen, "method": method_label(name), "episodes": m.get("episodes")}
             for col in COLUMNS:
                 v = m.get(col)
                 row[col] = v

@@ -3,7 +3,9 @@
 Learned networks (``height`` and its ablations, ``homogat``, ``dsrnn``, ``astar_cnn``,
 ``drl_vo``) are :class:`~heightnav.policies.base.RecurrentActorCritic` modules built
 with ``make(name, scenario=..., **overrides)``. Model-based controllers (``dwa``,
-``orca``, ``social_force``, ``astar`` and the demo's ``goal_seeker``) are callables
+``orca`` - heightnav's tuned ones -, ``dwa_reference``, ``orca_reference`` - the paper's
+baselines as the authors ran them -, ``social_force``, ``astar`` and the demo's
+``goal_seeker``) are callables
 ``policy(obs) -> actions`` built with ``make(name, env)``.
 """
 
@@ -14,6 +16,7 @@ from typing import Any
 
 from .astar import AStarPurePursuit
 from .planners import DWA, ORCAPlanner, SocialForce
+from .reference_planners import DWAReference, ORCAReference
 from .simple import GoalSeeker
 
 
@@ -37,7 +40,8 @@ def _network_registry() -> dict[str, Any]:
 NETWORKS = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn",
             "astar_cnn", "drl_vo")
 PLANNERS = {"goal_seeker": GoalSeeker, "dwa": DWA, "orca": ORCAPlanner,
-            "social_force": SocialForce, "astar": AStarPurePursuit}
+            "social_force": SocialForce, "astar": AStarPurePursuit,
+            "dwa_reference": DWAReference, "orca_reference": ORCAReference}
 
 
 def names() -> list[str]:

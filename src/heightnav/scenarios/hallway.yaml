@@ -23,8 +23,9 @@ map:
     - [0.6, 0.6, 2.2, 2.0]    # room, lower left
     - [9.8, 1.4, 11.4, 3.0]   # room, lower right
 humans: {count_min: 1, count_max: 3, static_min: 0, static_max: 1,
-         reactive_fraction: 1.0}
+         reactive_fraction: 1.0,
+         static_added: false}
 obstacles: {count_min: 0, count_max: 0}
-robot: {goal_dist_min: 5.0, goal_dist_max: 12.0, min_crossed_obstacles: 0}
+robot: {start_goal_box: 0.0, goal_dist_min: 5.0, goal_dist_max: 12.0, min_crossed_obstacles: 0}
 sensors: {detection_fov: 360.0, detection_range_min: 0.0, detection_range_max: 15.0,
           max_humans: 9}

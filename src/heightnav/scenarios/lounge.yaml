@@ -22,8 +22,9 @@ map:
     - [10.0, 0.6, 11.4, 3.0]
     - [9.8, 5.8, 11.4, 8.0]
 humans: {count_min: 3, count_max: 6, static_min: 0, static_max: 2,
-         reactive_fraction: 1.0}
+         reactive_fraction: 1.0,
+         static_added: false}
 obstacles: {count_min: 0, count_max: 0}
-robot: {goal_dist_min: 5.0, goal_dist_max: 11.0, min_crossed_obstacles: 0}
+robot: {start_goal_box: 0.0, goal_dist_min: 5.0, goal_dist_max: 11.0, min_crossed_obstacles: 0}
 sensors: {detection_fov: 360.0, detection_range_min: 0.0, detection_range_max: 15.0,
           max_humans: 9}

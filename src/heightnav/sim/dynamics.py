@@ -3,8 +3,9 @@ reward and termination - all on the state *after* the action (no one-step lag).
 
 Order within a step (every env independently):
 
-1. the action changes the commanded (v, w); the kinematic model gives the robot's
-   effective motion over the step (start delay, wheel noise or bicycle delay);
+1. the action changes the commanded (v, w); the robot model gives the executed motion
+   over the step (:func:`executed_motion`: command delay, start delay, then the ideal
+   unicycle, the wheel-limited differential drive with wheel noise, or the bicycle);
 2. dynamic humans get preferred velocities towards their goals and ORCA computes
    their new velocities against the state at time t (the robot is an agent moving
    with its new velocity, visible to reactive humans only);
@@ -38,6 +39,7 @@ from .state import (
     SO_JERK,
     SO_JERK_N,
     SO_PERSONAL,
+    SO_REVERSE,
     SO_ROT,
     SO_THETA,
     SO_UX,
@@ -45,7 +47,7 @@ from .state import (
     SUCCESS,
     TIMEOUT,
 )
-from .world import random_human_goal
+from .world import random_human_goal, record_pose
 
 N_ACTIONS = 9
 # reward_terms columns (state.REWARD_TERMS)
@@ -77,37 +79,57 @@ def action_deltas(action):
     return action // 3 - 1, action % 3 - 1
 
 
+@njit(cache=True, inline="always")
+def wheel_limited(v, w, wheel_radius, track_width, wheel_speed_max):
+    """The (v, w) a differential drive executes for the command (v, w) when each wheel's
+    speed is clipped to +-wheel_speed_max rad/s (0: no limit). The one home of the wheel
+    rule: the simulator's motion and the deploy controller both call it."""
+    if wheel_speed_max <= 0.0:
+        return v, w
+    half = 0.5 * track_width
+    left = (v - w * half) / wheel_radius
+    right = (v + w * half) / wheel_radius
+    left = min(wheel_speed_max, max(-wheel_speed_max, left))
+    right = min(wheel_speed_max, max(-wheel_speed_max, right))
+    return 0.5 * wheel_radius * (left + right), wheel_radius * (right - left) / track_width
+
+
 @leaf
 def _robot_motion(S, P, b, action):
-    """Update the commanded (v, w) and return the effective (v, w) over this step."""
+    """Update the commanded (v, w) and return the executed (v, w) over this step."""
     dv, dw = action_deltas(action)
     S.v[b] = min(P.max_speed, max(-P.max_speed, S.v[b] + dv * P.delta_speed))
     S.w[b] = min(P.max_rotation, max(-P.max_rotation, S.w[b] + dw * P.delta_rotation))
     v = S.v[b]
     w = S.w[b]
-    if S.step[b] < P.start_delay:
-        return 0.0, 0.0
-    if P.bicycle:
+    hist = S.cmd_hist[b]
+    d = hist.shape[0]
+    if d > 1:
         # commands take effect command_delay steps later (ring of the last D+1)
-        hist = S.cmd_hist[b]
-        d = hist.shape[0]
         slot = S.step[b] % d
         hist[slot, 0] = v
         hist[slot, 1] = w
         old = (S.step[b] + 1) % d  # written d-1 steps ago (0 before the first writes)
-        v_eff = hist[old, 0] if d > 1 else v
-        w_cmd = hist[old, 1] if d > 1 else w
+        v = hist[old, 0]
+        w = hist[old, 1]
+    if S.step[b] < P.start_delay:
+        return 0.0, 0.0
+    if P.bicycle:
         # a car-like robot realises w through a steering angle
-        if abs(v_eff) < 1e-6:
-            return v_eff, 0.0
-        steer = math.atan(w_cmd * P.wheelbase / v_eff)
+        if abs(v) < 1e-6:
+            return v, 0.0
+        steer = math.atan(w * P.wheelbase / v)
         steer = min(P.max_steering, max(-P.max_steering, steer))
-        return v_eff, v_eff * math.tan(steer) / P.wheelbase
+        return v, v * math.tan(steer) / P.wheelbase
+    if P.diff_drive:
+        v, w = wheel_limited(v, w, P.wheel_radius, P.track_width, P.wheel_speed_max)
     if P.wheel_noise > 0.0:
-        half = 0.5 * P.track_width
-        left = v - w * half + P.wheel_noise * normal(S.rng, b)
-        right = v + w * half + P.wheel_noise * normal(S.rng, b)
-        return 0.5 * (left + right), (right - left) / P.track_width
+        # noise on each wheel's speed (rad/s), after the clip as on the reference robot
+        rim = P.wheel_radius * P.wheel_noise
+        left_noise = rim * normal(S.rng, b)
+        right_noise = rim * normal(S.rng, b)
+        v = v + 0.5 * (left_noise + right_noise)
+        w = w + (right_noise - left_noise) / P.track_width
     return v, w
 
 
@@ -142,6 +164,8 @@ def _move_robot(S, P, actions, robot_move):
             dx = v_eff * dt * math.cos(th)
             dy = v_eff * dt * math.sin(th)
         S.theta[b] = math.atan2(math.sin(th1), math.cos(th1))
+        S.exec_vw[b, 0] = v_eff
+        S.exec_vw[b, 1] = w_eff
         robot_move[b, 0] = dx
         robot_move[b, 1] = dy
         S.vel[b, H, 0] = dx / dt
@@ -183,6 +207,7 @@ def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
         S.pos[b, H, 0] += robot_move[b, 0]
         S.pos[b, H, 1] += robot_move[b, 1]
         S.step[b] += 1
+        record_pose(S, b)
         S.path_length[b] += math.sqrt(robot_move[b, 0] ** 2 + robot_move[b, 1] ** 2)
 
         # 4. collisions and reward on the new state
@@ -233,8 +258,9 @@ def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
                 terms[R_PROGRESS] = P.potential_scale * progress
         terms[R_SPIN] = -P.spin_scale * S.w[b] * S.w[b]
         terms[R_TIME] = -P.time_penalty
-        if P.reference_reward and S.v[b] < 0.0:
-            terms[R_REVERSE] = -P.time_penalty * 2.0 * (-S.v[b] / P.max_speed)
+        if S.v[b] < 0.0:
+            terms[R_REVERSE] = P.reverse_scale * S.v[b]
+            S.social[b, SO_REVERSE] += 1.0
         S.prev_goal_dist[b] = d_goal
         if outcome == RUNNING and S.step[b] >= P.max_steps:
             outcome = TIMEOUT

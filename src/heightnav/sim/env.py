@@ -37,6 +37,7 @@ from .state import (
     SO_JERK,
     SO_JERK_N,
     SO_PERSONAL,
+    SO_REVERSE,
     SO_ROT,
     SUCCESS,
     Params,
@@ -93,6 +94,7 @@ def social_metrics(acc: np.ndarray, steps: int, path_length: float) -> dict[str,
         "mean_jerk": float(acc[SO_JERK] / acc[SO_JERK_N]) if acc[SO_JERK_N] else 0.0,
         "path_irregularity": float(extra_turn / path_length) if path_length > 1e-9 else 0.0,
         "start_goal_dist": float(acc[SO_D0]),
+        "reverse_fraction": float(acc[SO_REVERSE] / n),
     }
 
 
@@ -141,7 +143,8 @@ class BatchedNavEnv:
         """The map's obstacles and regions (empty arrays for the random arena)."""
         self.state: State = allocate_state(self.cfg, self.num_envs)
         self.num_actions = N_ACTIONS
-        self.max_humans = self.cfg.humans.count_max
+        self.max_humans = self.cfg.human_capacity
+        """Human slots of the simulator (the most humans an episode can hold)."""
         self.obs_shapes = observation_shapes(self.cfg)
         b = self.num_envs
         self._obs = {k: np.zeros((b, *shape), dtype) for k, (shape, dtype) in

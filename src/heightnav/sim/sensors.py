@@ -34,6 +34,7 @@ from numba import njit
 from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
 from .jit import leaf
 from .rng import normal
+from .world import observed_pose
 
 
 @njit(cache=True)
@@ -65,9 +66,7 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
     for b in range(n_env):
         if not mask[b]:
             continue
-        rx = S.pos[b, H, 0]
-        ry = S.pos[b, H, 1]
-        th = S.theta[b]
+        rx, ry, th = observed_pose(S, b)
         robot[b, 0] = rx
         robot[b, 1] = ry
         robot[b, 2] = S.goal[b, H, 0]
@@ -110,6 +109,8 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
             if abs(rel) > P.detect_half_fov + 1e-12:
                 continue
             if P.occlusion and not seen[i] and d > 1e-9:
+                if not P.center_ray:
+                    continue
                 _, first = cast_ray(rx, ry, dx / d, dy / d, S.verts[b], S.nxt[b],
                                     S.n_verts[b], S.pos[b], hr, S.active[b], H, P.ray_range)
                 if first != i:

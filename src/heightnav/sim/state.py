@@ -29,9 +29,9 @@ FALLBACK_NAMES = ("obstacle_gap_relaxed", "obstacles_dropped", "robot_rule_dropp
 # per-episode accumulators of the social / smoothness metrics (``State.social`` columns)
 SOCIAL_NAMES = ("intrusion_steps", "personal_space_steps", "jerk_sum", "jerk_count",
                 "rotation_sum", "start_heading_error", "prev_theta", "prev_ux", "prev_uy",
-                "prev_ax", "prev_ay", "start_goal_dist")
+                "prev_ax", "prev_ay", "start_goal_dist", "reverse_steps")
 (SO_INTRUSION, SO_PERSONAL, SO_JERK, SO_JERK_N, SO_ROT, SO_HEAD0, SO_THETA, SO_UX, SO_UY,
- SO_AX, SO_AY, SO_D0) = range(len(SOCIAL_NAMES))
+ SO_AX, SO_AY, SO_D0, SO_REVERSE) = range(len(SOCIAL_NAMES))
 INTRUSION_DIST = 0.25  # m between bodies: an intrusion
 PERSONAL_SPACE_DIST = 0.5  # m between bodies: inside personal space
 
@@ -64,6 +64,12 @@ class Params(NamedTuple):
     time_horizon: float
     time_horizon_obst: float
     human_tries: int
+    static_added: bool
+    mirror_goal: bool
+    static_on_circle: bool
+    start_clearance: float
+    static_start_clearance: float
+    circle_goals: bool
     # obstacles
     obstacle_min: int
     obstacle_max: int
@@ -74,6 +80,9 @@ class Params(NamedTuple):
     min_gap: float
     rotate: bool
     obstacle_tries: int
+    corner_place: bool
+    corner_lo: float
+    corner_hi: float
     # robot
     robot_radius: float
     max_speed: float
@@ -84,7 +93,11 @@ class Params(NamedTuple):
     goal_dist_max: float
     min_crossed: int
     robot_tries: int
+    start_box: float
     bicycle: bool
+    diff_drive: bool
+    wheel_radius: float
+    wheel_speed_max: float
     wheel_noise: float
     start_delay: int
     track_width: float
@@ -100,6 +113,7 @@ class Params(NamedTuple):
     potential_scale: float
     spin_scale: float
     time_penalty: float
+    reverse_scale: float
     # sensing
     num_rays: int
     ray_range: float
@@ -107,6 +121,7 @@ class Params(NamedTuple):
     detect_min: float
     detect_max: float
     occlusion: bool
+    center_ray: bool
     pos_noise: float
     vel_noise: float
     max_obs_humans: int
@@ -126,23 +141,32 @@ def make_params(cfg: ScenarioConfig) -> Params:
         safety_margin=h.safety_margin, neighbor_dist=h.neighbor_dist,
         max_neighbors=h.max_neighbors, time_horizon=h.time_horizon,
         time_horizon_obst=h.time_horizon_obst, human_tries=h.max_placement_tries,
+        static_added=h.static_added, mirror_goal=h.mirror_goal,
+        static_on_circle=h.static_on_circle, start_clearance=h.start_clearance,
+        static_start_clearance=h.static_start_clearance, circle_goals=h.new_goal == "circle",
         obstacle_min=o.count_min, obstacle_max=o.count_max, size_mean=o.size_mean,
         size_std=o.size_std, size_min=o.size_min, size_max=o.size_max, min_gap=o.min_gap,
         rotate=o.rotate, obstacle_tries=o.max_placement_tries,
+        corner_place=o.placement == "corner", corner_lo=float(o.corner_range[0]),
+        corner_hi=float(o.corner_range[1]),
         robot_radius=r.radius, max_speed=r.max_speed, max_rotation=r.max_rotation,
         delta_speed=r.delta_speed, delta_rotation=r.delta_rotation,
         goal_dist_min=r.goal_dist_min, goal_dist_max=r.goal_dist_max,
         min_crossed=r.min_crossed_obstacles, robot_tries=r.max_placement_tries,
-        bicycle=r.kinematics == "bicycle", wheel_noise=r.wheel_noise_std,
+        start_box=cfg.start_goal_box,
+        bicycle=r.kinematics == "bicycle", diff_drive=r.kinematics == "diff_drive",
+        wheel_radius=r.wheel_radius, wheel_speed_max=r.wheel_speed_max,
+        wheel_noise=r.wheel_noise_std,
         start_delay=r.start_delay_steps, track_width=r.track_width, wheelbase=r.wheelbase,
         max_steering=r.max_steering, command_delay=r.command_delay_steps,
         reference_reward=rw.variant == "reference", goal_reward=rw.goal_reward,
         collision_penalty=rw.collision_penalty, goal_radius=cfg.goal_radius,
         discomfort_dist=rw.discomfort_dist, potential_scale=rw.potential_scale,
-        spin_scale=rw.spin_scale, time_penalty=rw.time_penalty,
+        spin_scale=rw.spin_scale, time_penalty=rw.time_penalty, reverse_scale=rw.reverse_scale,
         num_rays=s.num_rays, ray_range=s.ray_range,
         detect_half_fov=math.radians(s.detection_fov) / 2, detect_min=s.detection_range_min,
         detect_max=s.detection_range_max, occlusion=s.occlusion,
+        center_ray=s.detection_center_ray,
         pos_noise=s.position_noise_std, vel_noise=s.velocity_noise_std,
         max_obs_humans=cfg.max_humans, circle_spacing=s.obstacle_circle_spacing,
     )
@@ -165,7 +189,9 @@ class State(NamedTuple):
     theta: np.ndarray  # (B,)
     v: np.ndarray  # (B,) commanded translational velocity
     w: np.ndarray  # (B,) commanded rotational velocity
-    cmd_hist: np.ndarray  # (B, D+1, 2) commands waiting for the bicycle delay
+    cmd_hist: np.ndarray  # (B, D+1, 2) commands waiting for the command delay D
+    pose_hist: np.ndarray  # (B, K+1, 3) recent robot poses for the observation delay K
+    exec_vw: np.ndarray  # (B, 2) executed (v, w) of the last step (after the robot model)
     # static geometry
     rects: np.ndarray  # (B, O, 5) cx, cy, half_w, half_h, angle
     n_rects: np.ndarray  # (B,)
@@ -193,7 +219,7 @@ class State(NamedTuple):
 
 
 def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
-    n_h = cfg.humans.count_max
+    n_h = cfg.human_capacity
     n_a = n_h + 1
     n_o = cfg.max_obstacles
     n_v = 4 * n_o + 4
@@ -207,6 +233,8 @@ def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
         speed_hist=np.zeros((b, n_h, cfg.humans.stuck_window)),
         theta=np.zeros(b), v=np.zeros(b), w=np.zeros(b),
         cmd_hist=np.zeros((b, cfg.robot.command_delay_steps + 1, 2)),
+        pose_hist=np.zeros((b, cfg.robot.observation_delay_steps + 1, 3)),
+        exec_vw=np.zeros((b, 2)),
         rects=np.zeros((b, n_o, 5)), n_rects=np.zeros(b, np.int64),
         verts=np.zeros((b, n_v, 2)), nxt=np.zeros((b, n_v), np.int64),
         prv=np.zeros((b, n_v), np.int64), vdir=np.zeros((b, n_v, 2)),

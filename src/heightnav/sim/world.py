@@ -66,8 +66,13 @@ def _place_obstacles(S, P, L, b):
                 ext_y = s * wdt / 2 + c * lng / 2
                 if ext_x >= P.half or ext_y >= P.half:
                     continue
-                cand[0] = uniform_range(rng, b, -P.half + ext_x, P.half - ext_x)
-                cand[1] = uniform_range(rng, b, -P.half + ext_y, P.half - ext_y)
+                if P.corner_place:
+                    # the reference's rule: lower-left corner uniform in a fixed range
+                    cand[0] = uniform_range(rng, b, P.corner_lo, P.corner_hi) + ext_x
+                    cand[1] = uniform_range(rng, b, P.corner_lo, P.corner_hi) + ext_y
+                else:
+                    cand[0] = uniform_range(rng, b, -P.half + ext_x, P.half - ext_x)
+                    cand[1] = uniform_range(rng, b, -P.half + ext_y, P.half - ext_y)
                 cand[2] = wdt / 2
                 cand[3] = lng / 2
                 cand[4] = ang
@@ -182,6 +187,9 @@ def _place_robot(S, P, L, b):
         t += 1
         if L.robot_start.shape[0] > 0:
             x0, y0 = _in_region(S, b, L.robot_start, lim)
+        elif P.start_box > 0.0:
+            x0 = uniform_range(rng, b, -P.start_box, P.start_box)
+            y0 = uniform_range(rng, b, -P.start_box, P.start_box)
         else:
             x0 = uniform_range(rng, b, -lim, lim)
             y0 = uniform_range(rng, b, -lim, lim)
@@ -189,6 +197,13 @@ def _place_robot(S, P, L, b):
             continue
         if L.robot_goal.shape[0] > 0:
             x1, y1 = _in_region(S, b, L.robot_goal, lim)
+            dist = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
+            if dist < P.goal_dist_min or dist > P.goal_dist_max:
+                continue
+        elif P.start_box > 0.0 and L.robot_start.shape[0] == 0:
+            # start and goal each uniform in the box, redrawn until the distance fits
+            x1 = uniform_range(rng, b, -P.start_box, P.start_box)
+            y1 = uniform_range(rng, b, -P.start_box, P.start_box)
             dist = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
             if dist < P.goal_dist_min or dist > P.goal_dist_max:
                 continue
@@ -224,7 +239,9 @@ def _place_robot(S, P, L, b):
 
 
 @leaf
-def _clear_of_agents(S, P, b, x, y, n_placed):
+def _clear_of_agents(S, P, b, x, y, n_placed, start_clearance):
+    """(x, y) keeps a human clear of the humans placed so far, of the robot's goal, and at
+    least ``start_clearance`` (and 0.3 m between surfaces) from the robot's start."""
     H = S.pos.shape[1] - 1
     hr = P.human_radius
     for j in range(n_placed):
@@ -234,7 +251,8 @@ def _clear_of_agents(S, P, b, x, y, n_placed):
     for k in range(2):  # robot start and robot goal
         px = S.pos[b, H, 0] if k == 0 else S.goal[b, H, 0]
         py = S.pos[b, H, 1] if k == 0 else S.goal[b, H, 1]
-        if (px - x) ** 2 + (py - y) ** 2 < near * near:
+        clearance = max(near, start_clearance) if k == 0 else near
+        if (px - x) ** 2 + (py - y) ** 2 < clearance * clearance:
             return False
     return True
 
@@ -248,6 +266,11 @@ def random_human_goal(S, P, L, b, i):
     for _t in range(P.human_tries):
         if L.human_regions.shape[0] > 0:
             x, y = _in_region(S, b, L.human_regions, lim)
+        elif P.circle_goals:
+            # the reference's rule: a circle point plus U(0, noise) on each axis
+            ang = uniform_range(S.rng, b, -math.pi, math.pi)
+            x = P.circle_radius * math.cos(ang) + uniform_range(S.rng, b, 0.0, P.circle_noise)
+            y = P.circle_radius * math.sin(ang) + uniform_range(S.rng, b, 0.0, P.circle_noise)
         else:
             x = uniform_range(S.rng, b, -lim, lim)
             y = uniform_range(S.rng, b, -lim, lim)
@@ -265,8 +288,13 @@ def _place_humans(S, P, L, b):
     rng = S.rng
     H = S.pos.shape[1] - 1
     hr = P.human_radius
-    n_h = randint(rng, b, P.human_min, P.human_max)
-    n_static = randint(rng, b, P.static_min, min(P.static_max, n_h))
+    if P.static_added:  # the reference: dynamic humans plus static ones on top
+        n_dyn = randint(rng, b, P.human_min, P.human_max)
+        n_static = randint(rng, b, P.static_min, P.static_max)
+        n_h = n_dyn + n_static
+    else:
+        n_h = randint(rng, b, P.human_min, P.human_max)
+        n_static = randint(rng, b, P.static_min, min(P.static_max, n_h))
     lim = P.half - hr - _CLEAR
     n = 0
     for k in range(n_h):
@@ -276,7 +304,7 @@ def _place_humans(S, P, L, b):
             if L.human_regions.shape[0] > 0:
                 x, y = _in_region(S, b, L.human_regions, lim)
                 ang = 0.0
-            elif dynamic:
+            elif dynamic or P.static_on_circle:
                 ang = uniform_range(rng, b, -math.pi, math.pi)
                 x = P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
                                                                      P.circle_noise)
@@ -285,9 +313,16 @@ def _place_humans(S, P, L, b):
             else:
                 x = uniform_range(rng, b, -lim, lim)
                 y = uniform_range(rng, b, -lim, lim)
-            if is_free(S, P, b, x, y, hr) and _clear_of_agents(S, P, b, x, y, n):
-                placed = True
-                break
+            clearance = P.start_clearance if dynamic else P.static_start_clearance
+            if L.human_regions.shape[0] > 0:
+                clearance = 0.0  # map regions place people where the map's author chose
+            if not (is_free(S, P, b, x, y, hr) and _clear_of_agents(S, P, b, x, y, n, clearance)):
+                continue
+            if (dynamic and P.mirror_goal and L.human_regions.shape[0] == 0
+                    and not is_free(S, P, b, -x, -y, hr)):
+                continue  # the reference redraws a start whose mirrored goal is blocked
+            placed = True
+            break
         if not placed:
             S.fallbacks[b, FB_HUMAN_DROP] += 1
             continue
@@ -301,6 +336,9 @@ def _place_humans(S, P, L, b):
             S.reactive[b, n] = uniform(rng, b) < P.reactive_fraction
             if L.human_regions.shape[0] > 0:
                 random_human_goal(S, P, L, b, n)
+            elif P.mirror_goal:
+                S.goal[b, n, 0] = -x
+                S.goal[b, n, 1] = -y
             else:
                 # circle crossing: goal opposite the start; random free goal if blocked
                 gx = -P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
@@ -319,6 +357,30 @@ def _place_humans(S, P, L, b):
     # reactive humans see the robot (agent H); the others do not
     for i in range(H):
         S.ignore[b, i, H] = not S.reactive[b, i]
+
+
+@njit(cache=True, inline="always")
+def record_pose(S, b):
+    """Store env b's robot pose of this step in the observation-delay ring."""
+    k = S.pose_hist.shape[1]
+    if k > 1:
+        H = S.pos.shape[1] - 1
+        slot = S.step[b] % k
+        S.pose_hist[b, slot, 0] = S.pos[b, H, 0]
+        S.pose_hist[b, slot, 1] = S.pos[b, H, 1]
+        S.pose_hist[b, slot, 2] = S.theta[b]
+
+
+@njit(cache=True, inline="always")
+def observed_pose(S, b):
+    """The robot pose the observation uses: observation_delay steps old (the start pose
+    before that many steps were taken)."""
+    k = S.pose_hist.shape[1]
+    H = S.pos.shape[1] - 1
+    if k == 1:
+        return S.pos[b, H, 0], S.pos[b, H, 1], S.theta[b]
+    slot = (S.step[b] + 1) % k  # written k-1 steps ago
+    return S.pose_hist[b, slot, 0], S.pose_hist[b, slot, 1], S.pose_hist[b, slot, 2]
 
 
 @njit(cache=True)
@@ -358,7 +420,12 @@ def reset_envs(S, P, L, mask, seeds, seed_rng):
         S.v[b] = 0.0
         S.w[b] = 0.0
         S.cmd_hist[b] = 0.0
+        S.exec_vw[b] = 0.0
         S.step[b] = 0
+        for k in range(S.pose_hist.shape[1]):
+            S.pose_hist[b, k, 0] = S.pos[b, H, 0]
+            S.pose_hist[b, k, 1] = S.pos[b, H, 1]
+            S.pose_hist[b, k, 2] = S.theta[b]
         S.outcome[b] = 0
         dx = S.goal[b, H, 0] - S.pos[b, H, 0]
         dy = S.goal[b, H, 1] - S.pos[b, H, 1]
