@@ -56,7 +56,8 @@ def node():
     rclpy.shutdown()
 
 
-def _odom(x, y, yaw, frame="map", t=0.0):
+def _odom(x, y, yaw, frame="map", t=None):
+    t = time.time() if t is None else t  # the node clock is the system clock
     m = Odometry()
     m.header.frame_id = frame
     m.header.stamp.sec, m.header.stamp.nanosec = int(t), int((t - int(t)) * 1e9)
@@ -65,7 +66,8 @@ def _odom(x, y, yaw, frame="map", t=0.0):
     return m
 
 
-def _people(points, frame="map", t=0.0):
+def _people(points, frame="map", t=None):
+    t = time.time() if t is None else t
     m = PoseArray()
     m.header.frame_id = frame
     m.header.stamp.sec, m.header.stamp.nanosec = int(t), int((t - int(t)) * 1e9)
@@ -152,8 +154,8 @@ def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
     while not world.exists() and time.monotonic() < deadline:
         time.sleep(0.1)
     node = subprocess.Popen([*cli, "run", "--policy", str(policy), "--world", str(world),
-                             "--duration", "120"], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                             "--duration", "120", "--ros-args", "-p", "use_sim_time:=true"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         bridge_out, _ = bridge.communicate(timeout=150)
     finally:

@@ -171,7 +171,13 @@ def _cmd_ros(args: argparse.Namespace) -> int:
             if args.world:
                 world = json.loads(open(args.world).read())
                 rects, arena = np.array(world["rects"]).reshape(-1, 5), world["arena_half"]
-            node = ros_node.PolicyNode(args.policy, args.map, rects, arena)
+            try:
+                node = ros_node.PolicyNode(args.policy, args.map, rects, arena)
+            except (ValueError, FileNotFoundError, KeyError, RuntimeError) as err:
+                # a bad parameter or a policy the node cannot run: refused at start
+                msg = err.args[0] if isinstance(err, KeyError) and err.args else err
+                print(f"heightnav ros run: {msg}", file=sys.stderr)
+                return 2
             from rclpy.executors import ExternalShutdownException
 
             try:

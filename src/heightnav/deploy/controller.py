@@ -135,12 +135,26 @@ class SubgoalProvider:
         return pure_pursuit_subgoal(self._path, p, self.lookahead) + self.centre
 
 
+# what the robot side can build from a pose, the detections, the goal and the map
+DEPLOY_INPUTS = ("robot", "point_cloud", "humans", "human_mask", "subgoal")
+
+
 class Controller:
     def __init__(self, policy: str, rects: np.ndarray, arena_half: float | None = None,
                  velocities: str = "finite_difference") -> None:
         runtime = load_runtime(policy)
+        missing = [k for k in runtime.obs_keys if k not in DEPLOY_INPUTS]
+        if missing:
+            raise ValueError(f"{policy}: the policy reads {', '.join(missing)}, which the "
+                             f"deploy controller cannot build (it builds "
+                             f"{', '.join(DEPLOY_INPUTS)}): deploy a HEIGHT-family or HomoGAT "
+                             "policy")
         self.act, self.state0, self.scenario = runtime.act, runtime.initial_state, \
             runtime.scenario
+        r = self.scenario.robot
+        # the simulator's wheel model (sim.dynamics.wheel_limited): what the robot executes
+        self.wheels = ((r.wheel_radius, r.track_width, r.wheel_speed_max)
+                       if r.kinematics == "diff_drive" else None)
         self.observer = DeployObserver(self.scenario, rects, arena_half=arena_half,
                                        velocities=velocities)
         self.subgoals = (SubgoalProvider(rects, self.scenario.robot.radius,
@@ -152,7 +166,8 @@ class Controller:
 
     def reset(self) -> None:
         """New goal: fresh recurrent state, robot command zeroed."""
-        self.rnn_state = self.state0.copy()
+        state0 = self.state0
+        self.rnn_state = state0.clone() if hasattr(state0, "clone") else state0.copy()
         self.start = True
         self.integrator.stop()
         if self.subgoals is not None:
@@ -170,6 +185,17 @@ class Controller:
         action, self.rnn_state = self.act(obs, self.rnn_state, self.start)
         self.start = False
         return self.integrator.apply(action)
+
+    def executed(self, v: float, w: float) -> tuple[float, float]:
+        """The motion the simulator's robot model makes of the commanded (v, w): with
+        TurtleBot wheels each wheel's speed is clipped (sim.dynamics.wheel_limited), so
+        publishing this makes any base drive what the policy was trained with."""
+        if self.wheels is None:
+            return v, w
+        from ..sim.dynamics import wheel_limited
+
+        ev, ew = wheel_limited(v, w, *self.wheels)
+        return float(ev), float(ew)
 
 
 def world_of(env: Any, b: int = 0) -> dict[str, Any]:

@@ -133,8 +133,12 @@ class GraphPolicy:
             opts = ort.SessionOptions()
             opts.intra_op_num_threads = threads
             opts.inter_op_num_threads = 1
-            self._session = ort.InferenceSession(str(path), opts,
-                                                 providers=["CPUExecutionProvider"])
+            try:
+                self._session = ort.InferenceSession(str(path), opts,
+                                                     providers=["CPUExecutionProvider"])
+            except Exception as err:  # onnxruntime raises its own exception types
+                raise ValueError(f"{path}: not a valid ONNX file "
+                                 f"({type(err).__name__}: {str(err)[:200]})") from None
             raw = self._session.get_modelmeta().custom_metadata_map.get("heightnav")
         else:
             self.backend = "torchscript"

@@ -88,6 +88,8 @@ class DeployObserver:
             sensors=dataclasses.replace(scenario.sensors, occlusion=False, max_humans=m,
                                         position_noise_std=0.0, velocity_noise_std=0.0),
             map=MapConfig(),  # the map's obstacles are ``rects``, in the map frame
+            # a real robot's pose is as old as it is: no simulated observation delay
+            robot=dataclasses.replace(scenario.robot, observation_delay_steps=0),
         )
         self.cfg = cfg
         self.max_humans = m

@@ -4,16 +4,25 @@ Policy node (``heightnav ros run --policy CKPT --map map.yaml``) subscribes to
 ``odom`` (nav_msgs/Odometry, pose in the map frame), ``people`` (geometry_msgs/PoseArray,
 detections in the map frame) and ``goal`` (geometry_msgs/PoseStamped), and publishes
 geometry_msgs/Twist on ``cmd_vel``. Each new detections message triggers one policy step
-(detectors publish at the control rate, 10 Hz); a watchdog timer enforces the safety
-rules: stale odometry or detections -> zero velocity and a warning; goal reached -> stop;
-no goal -> stand still. Malformed messages (NaN, wrong frame) are rejected with a log
-line. The chosen acceleration action is integrated exactly as in the simulator
-(v += dv, w += dw, clipped). Topic names, frame, limits and timeouts are parameters.
+(detectors publish at the control rate, 10 Hz). The chosen acceleration action is
+integrated exactly as in the simulator (v += dv, w += dw, clipped); ``cmd_vel`` carries
+what the policy's robot model executes of it (TurtleBot wheel limits), and
+``cmd_vel_commanded`` the integrator's (v, w).
+
+Safety: the node publishes zero velocity, and logs why (rate-limited), whenever it cannot
+act on fresh, consistent input: odometry or detections that stopped arriving, or whose
+stamps are older than ``stale_timeout`` against the node clock (or that far in its
+future), detections no pose matches within ``stale_timeout``, or no control step for that
+long for any reason (a steady-clock watchdog). Goal reached -> stop; no goal -> stand
+still. Malformed messages (NaN/inf, a non-unit quaternion, a wrong frame) are rejected
+with a log line. Parameters are checked at start, and a policy file the node cannot run
+is refused at start, naming what is missing. Topic names, frame, limits and timeouts are
+parameters.
 
 Bridge (``heightnav ros bridge --scenario S --seed N``) runs heightnav's simulator for
-one episode and publishes its state as those topics; it applies each cmd_vel as the
-action that produces it and steps (lock-step, so a run is reproducible), then writes the
-episode record.
+one episode and publishes its state as those topics and its time on ``/clock``; it
+applies each command as the action that produces it and steps (lock-step, so a run is
+reproducible), then writes the episode record.
 """
 
 from __future__ import annotations
@@ -31,7 +40,10 @@ try:  # the [ros] extra
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Twist
     from nav_msgs.msg import Odometry
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock as ClockMsg
 except ImportError as err:  # pragma: no cover - exercised only without the extra
     raise ImportError("heightnav's ROS 2 nodes need the [ros] extra: "
                       "pip install 'heightnav[ros]'") from err
@@ -59,37 +71,71 @@ class PolicyNode(Node):
     def __init__(self, policy: str, map_yaml: str | None = None, rects: np.ndarray | None = None,
                  arena_half: float | None = None, name: str = "heightnav_policy") -> None:
         super().__init__(name)
-        p = self.declare_parameter
-        self.frame = p("frame_id", "map").value
-        self.stale_s = float(p("stale_timeout", 0.5).value)
-        self.watchdog_hz = float(p("watchdog_rate", 10.0).value)
-        topics = {k: p(f"{k}_topic", k).value for k in ("odom", "people", "goal", "cmd_vel")}
+        self.frame = str(self._param("frame_id", "map", str))
+        self.stale_s = self._param("stale_timeout", 0.5, float, lambda v: 0 < v < 3600,
+                                   "must be a number of seconds in (0, 3600)")
+        self.watchdog_hz = self._param("watchdog_rate", 10.0, float, lambda v: 0 < v <= 1000,
+                                       "must be a rate in Hz in (0, 1000]")
+        # detections newer than the pose by more than this wait for the next pose
+        self.sync_tolerance = self._param("sync_tolerance", 0.02, float, lambda v: 0 <= v < 10,
+                                          "must be seconds in [0, 10)")
+        topics = {k: str(self._param(f"{k}_topic", k, str)) for k in
+                  ("odom", "people", "goal", "cmd_vel")}
+        topics["commanded"] = str(self._param("commanded_topic", "cmd_vel_commanded", str))
+        min_cells = int(self._param("map_min_blob_cells", 3, int, lambda v: v >= 0,
+                                    "must be >= 0"))
         if rects is None:
             from ..sim.maps import clean_occupancy, load_map, occupancy_to_rects, resolve_map_file
 
             if map_yaml is None:
                 raise ValueError("the policy node needs a map (--map) or a world (--world)")
             grid = load_map(resolve_map_file(map_yaml))  # a path, or a shipped map's name
-            min_cells = int(p("map_min_blob_cells", 3).value)  # specks dropped (0: none)
             occupied = clean_occupancy(grid.occupied, min_cells) if min_cells else grid.occupied
             rects = occupancy_to_rects(grid, occupied)
+        # refuses at start a policy file it cannot run (missing inputs, corrupt file)
         self.ctrl = Controller(policy, rects, arena_half)
-        self.goal_radius = float(p("goal_radius", self.ctrl.goal_radius).value)
-        self.odom: tuple[float, float, float, float] | None = None  # x, y, yaw, stamp
-        self.people_stamp: float | None = None
+        self.goal_radius = self._param("goal_radius", float(self.ctrl.goal_radius), float,
+                                       lambda v: 0 < v < 100, "must be metres in (0, 100)")
+        self.odom: tuple[float, float, float, float] | None = None  # x, y, yaw, arrival
+        self.people_stamp: float | None = None  # arrival (monotonic)
+        self.people_header_stamp = -math.inf  # the detections' own stamp (ROS time)
         self.goal: tuple[float, float] | None = None
         self.reached = False
         self.latencies: list[float] = []
         self.odom_stamp = -math.inf
         self.pending: tuple[np.ndarray, float, float] | None = None
-        # detections newer than the pose by more than this wait for the next pose
-        self.sync_tolerance = float(p("sync_tolerance", 0.02).value)
+        self.last_command = -math.inf  # monotonic time of the last policy command
         self.cmd_pub = self.create_publisher(Twist, topics["cmd_vel"], 10)
+        self.commanded_pub = self.create_publisher(Twist, topics["commanded"], 10)
         self.create_subscription(Odometry, topics["odom"], self.on_odom, 10)
         self.create_subscription(PoseArray, topics["people"], self.on_people, 10)
         self.create_subscription(PoseStamped, topics["goal"], self.on_goal, 10)
-        self.create_timer(1.0 / self.watchdog_hz, self.watchdog)
+        # the watchdog runs on the steady clock: it keeps firing when a simulated clock
+        # (use_sim_time) stops
+        self.create_timer(1.0 / self.watchdog_hz, self.watchdog,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._last_warn = 0.0
+        self.last_stop_reason: str | None = None
+
+    def _param(self, name: str, default: Any, kind: type, ok=None, why: str = ""):
+        """A parameter of any ROS type, converted to ``kind`` and checked at start."""
+        value = self.declare_parameter(
+            name, default, ParameterDescriptor(dynamic_typing=True)).value
+        try:
+            if kind is float and isinstance(value, bool):
+                raise TypeError
+            value = kind(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"parameter {name}={value!r}: expected {kind.__name__}") from None
+        if kind is float and not math.isfinite(value):
+            raise ValueError(f"parameter {name}={value!r}: must be finite")
+        if ok is not None and not ok(value):
+            raise ValueError(f"parameter {name}={value!r}: {why}")
+        return value
+
+    def _now(self) -> float:
+        """The node clock (ROS time; simulated time with use_sim_time), in seconds."""
+        return self.get_clock().now().nanoseconds * 1e-9
 
     # -- inputs ----------------------------------------------------------------------
     def _frame_ok(self, header, what: str) -> bool:
@@ -101,14 +147,20 @@ class PolicyNode(Node):
 
     def on_odom(self, msg: Odometry) -> None:
         pos = msg.pose.pose.position
-        yaw = yaw_of(msg.pose.pose.orientation)
-        if not _finite(pos.x, pos.y, yaw):
+        q = msg.pose.pose.orientation
+        if not _finite(pos.x, pos.y, q.x, q.y, q.z, q.w):
             self.get_logger().warning("odometry with NaN/inf rejected")
             return
+        norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
+        if abs(norm - 1.0) > 0.01:
+            self.get_logger().warning(f"odometry with a non-unit quaternion (norm {norm:.3g}) "
+                                      "rejected")
+            return
         if self._frame_ok(msg.header, "odometry"):
-            self.odom = (pos.x, pos.y, yaw, time.monotonic())
+            self.odom = (pos.x, pos.y, yaw_of(q), time.monotonic())
             self.odom_stamp = _stamp(msg.header)
-            if self.pending is not None and self.odom_stamp >= self.pending[1]:
+            if self.pending is not None and self.odom_stamp >= self.pending[1] - \
+                    self.sync_tolerance:
                 self._act(*self.pending)
 
     def on_goal(self, msg: PoseStamped) -> None:
@@ -129,8 +181,10 @@ class PolicyNode(Node):
             people = people[np.all(np.isfinite(people), axis=1)]
         self.people_stamp = time.monotonic()
         stamp = _stamp(msg.header)
+        self.people_header_stamp = stamp
         if self.odom is not None and self.odom_stamp < stamp - self.sync_tolerance:
-            self.pending = (people, stamp, time.perf_counter())  # wait for the matching pose
+            # wait for the matching pose, at most stale_timeout (the watchdog)
+            self.pending = (people, stamp, time.perf_counter())
             return
         self._act(people, stamp, time.perf_counter())
 
@@ -141,24 +195,45 @@ class PolicyNode(Node):
 
     # -- control -----------------------------------------------------------------------
     def _publish(self, v: float, w: float) -> None:
+        """cmd_vel gets what the robot model executes of the command (the TurtleBot
+        wheel limits of the policy's scenario); the commanded topic the command itself."""
+        ev, ew = self.ctrl.executed(v, w)
         msg = Twist()
-        msg.linear.x, msg.angular.z = float(v), float(w)
+        msg.linear.x, msg.angular.z = float(ev), float(ew)
         self.cmd_pub.publish(msg)
+        cmd = Twist()
+        cmd.linear.x, cmd.angular.z = float(v), float(w)
+        self.commanded_pub.publish(cmd)
 
     def _stop(self, why: str | None) -> None:
         self.ctrl.integrator.stop()
         self._publish(0.0, 0.0)
+        self.last_stop_reason = why
         now = time.monotonic()
         if why and now - self._last_warn > 2.0:
             self.get_logger().warning(why)
             self._last_warn = now
 
     def _stale(self) -> str | None:
+        """Why the inputs cannot be acted on now (None: fresh and consistent)."""
         now = time.monotonic()
         if self.odom is None or now - self.odom[3] > self.stale_s:
             return "odometry stale or missing: stopping"
         if self.people_stamp is None or now - self.people_stamp > self.stale_s:
             return "detections stale or missing: stopping"
+        clock = self._now()
+        for what, stamp in (("odometry", self.odom_stamp),
+                            ("detections", self.people_header_stamp)):
+            if clock - stamp > self.stale_s:
+                return (f"{what} stamped {clock - stamp:.3f} s before the node clock "
+                        f"(> stale_timeout {self.stale_s} s): stopping")
+            if stamp - clock > self.stale_s:
+                return (f"{what} stamped {stamp - clock:.3f} s in the future of the node "
+                        "clock: stopping")
+        if self.pending is not None and now - self.people_stamp > 0 and \
+                time.perf_counter() - self.pending[2] > self.stale_s:
+            return (f"no pose matches the detections stamped {self.pending[1]:.3f} (latest "
+                    f"pose {self.odom_stamp:.3f}) within {self.stale_s} s: stopping")
         return None
 
     def step(self, people: np.ndarray, stamp: float) -> None:
@@ -174,17 +249,23 @@ class PolicyNode(Node):
             self.reached = True
             return self._stop(None)
         self._publish(*self.ctrl.step((x, y, yaw), self.goal, people, stamp))
+        self.last_command = time.monotonic()
+        self.last_stop_reason = None
 
     def watchdog(self) -> None:
         if self.goal is None or self.reached:
             return self._publish(0.0, 0.0)
         why = self._stale()
+        if why is None and time.monotonic() - self.last_command > self.stale_s:
+            why = f"no control step for over {self.stale_s} s: stopping"
         if why:
             self._stop(why)
 
 
 class SimBridge(Node):
-    """One simulator episode exposed as ROS topics, stepped by cmd_vel (lock-step)."""
+    """One simulator episode exposed as ROS topics, stepped by the node's commands
+    (lock-step). It publishes the simulated time on /clock: run the policy node with
+    ``use_sim_time:=true`` so that its stamp checks use that clock."""
 
     def __init__(self, scenario: Any, seed: int, result_path: str | None = None,
                  world_path: str | None = None, name: str = "heightnav_sim_bridge") -> None:
@@ -202,7 +283,10 @@ class SimBridge(Node):
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
         self.people_pub = self.create_publisher(PoseArray, "people", 10)
         self.goal_pub = self.create_publisher(PoseStamped, "goal", 10)
-        self.create_subscription(Twist, "cmd_vel", self.on_cmd, 10)
+        self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+        # the simulator takes actions: it reads the node's command (the integrator's
+        # v, w), not cmd_vel, which is the command after the wheel model
+        self.create_subscription(Twist, "cmd_vel_commanded", self.on_cmd, 10)
         self.sim_time = 0.0
         self.create_timer(0.5, self.republish_goal)
         self.publish_state()
@@ -216,6 +300,9 @@ class SimBridge(Node):
         s, h = self.env.state, self.env.max_humans
         sec = int(self.sim_time)
         stamp = Time(sec=sec, nanosec=int(round((self.sim_time - sec) * 1e9)))
+        clock = ClockMsg()
+        clock.clock = stamp
+        self.clock_pub.publish(clock)
         goal = PoseStamped()
         goal.header.frame_id, goal.header.stamp = self.frame, stamp
         goal.pose.position.x, goal.pose.position.y = map(float, s.goal[0, h])
@@ -224,7 +311,8 @@ class SimBridge(Node):
         odom.header.frame_id, odom.header.stamp = self.frame, stamp
         odom.pose.pose.position.x, odom.pose.pose.position.y = map(float, s.pos[0, h])
         set_yaw(odom.pose.pose.orientation, float(s.theta[0]))
-        odom.twist.twist.linear.x, odom.twist.twist.angular.z = float(s.v[0]), float(s.w[0])
+        # measured velocity: what the robot model executed over the last step
+        odom.twist.twist.linear.x, odom.twist.twist.angular.z = map(float, s.exec_vw[0])
         self.odom_pub.publish(odom)
         people = PoseArray()
         people.header.frame_id, people.header.stamp = self.frame, stamp
