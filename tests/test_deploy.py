@@ -62,9 +62,10 @@ def test_launch_example_passes_only_parameters_the_node_declares():
                   if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "PARAMETERS")
     source = (root / "src/heightnav/deploy/ros_node.py").read_text()
     node = source[source.index("class PolicyNode"):source.index("class SimBridge")]
-    declared = set(re.findall(r'\bp\("(\w+)"', node))
-    topics = re.search(r'for k in \(([^)]*)\)\}', node).group(1)
+    declared = set(re.findall(r'\b_param\(\s*"(\w+)"', node))
+    topics = re.search(r'for k in\s*\(([^)]*)\)\}', node).group(1)
     declared |= {f"{t.strip().strip(chr(34))}_topic" for t in topics.split(",")}
+    assert {"stale_timeout", "watchdog_rate", "odom_topic", "commanded_topic"} <= declared
     assert params and set(params) <= declared, set(params) - declared
 
 

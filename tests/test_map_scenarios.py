@@ -106,7 +106,7 @@ def _user_map(tmp_path):
     return {"name": "room", "map": {"file": "maps/room.yaml",
                                     "robot_start_regions": [[10.5, -1.5, 11.5, 0.5]],
                                     "robot_goal_regions": [[13.5, -1.5, 14.5, 0.5]],
-                                    "human_regions": [[12.0, -1.5, 13.0, -1.0]]},
+                                    "human_regions": [[11.6, -1.4, 13.4, 0.4]]},
             "humans": {"count_min": 1, "count_max": 2, "static_max": 0},
             "obstacles": {"count_min": 0, "count_max": 0},
             "robot": {"goal_dist_min": 2.0, "goal_dist_max": 4.5}}

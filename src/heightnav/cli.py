@@ -91,11 +91,15 @@ def _cmd_train(args: argparse.Namespace) -> int:
     print(json.dumps({k: result[k] for k in ("update", "timesteps", "stopped_by_signal",
                                              "success_rate", "fps") if k in result},
                      default=str))
+    if result.get("stopped_by_signal"):
+        # interrupted (checkpoint written, --resume continues): not a finished run
+        return 128 + int(result["stopped_by_signal"])
     return 0
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
     from .eval.evaluate import (
+        check_writable,
         evaluate,
         format_summary,
         save_failures,
@@ -113,10 +117,19 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     elif policy is None:
         print("heightnav eval: give --policy or --checkpoints", file=sys.stderr)
         return 2
+    for out in (args.json, args.csv):  # before any episode runs
+        if out:
+            check_writable(out)
+
+    def partial(results):  # after each scenario: nothing is lost to a later failure
+        write_results({**results, "partial": True}, args.json, None)
+
     results = evaluate(policy, args.scenario, args.episodes, args.seed_offset,
-                       num_envs=args.num_envs, progress=not args.no_progress)
+                       num_envs=args.num_envs, progress=not args.no_progress,
+                       on_scenario=partial if args.json else None)
     if args.checkpoints:
         results["selection"] = scores
+    results["partial"] = bool(results.get("interrupted"))
     write_results(results, args.json, args.csv)
     print(format_summary(results))
     if args.save_failures:
@@ -370,10 +383,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, ValueError, KeyError, RuntimeError, FileNotFoundError,
-            TypeError) as err:
+    except (ConfigError, ValueError, KeyError, RuntimeError, OSError, TypeError) as err:
         print(f"heightnav {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"heightnav {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

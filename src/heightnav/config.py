@@ -377,6 +377,13 @@ def _coerce(hint: Any, value: Any, name: str) -> Any:
         if isinstance(value, bool):
             return value
         raise ConfigError(f"{name}: expected true/false, got {value!r}")
+    if hint in (int, float) and isinstance(value, str):
+        # YAML 1.1 reads 2e7 or 1e-4 (no dot) as strings: numbers all the same
+        try:
+            value = float(value)
+        except ValueError:
+            kind = "an integer" if hint is int else "a number"
+            raise ConfigError(f"{name}: expected {kind}, got {value!r}") from None
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
@@ -387,8 +394,8 @@ def _coerce(hint: Any, value: Any, name: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{name}: expected a number, got {value!r}")
         value = float(value)
-        if math.isnan(value):
-            raise ConfigError(f"{name}: NaN is not allowed")
+        if not math.isfinite(value):
+            raise ConfigError(f"{name}: {value} is not allowed (numbers must be finite)")
         return value
     if hint is str:
         if not isinstance(value, str):
@@ -412,7 +419,11 @@ def _parse_override(text: str) -> tuple[list[str], Any]:
     if "=" not in text:
         raise ConfigError(f"override {text!r}: expected section.field=value")
     key, raw = text.split("=", 1)
-    return key.strip().split("."), yaml.safe_load(raw)
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"override {text!r}: the value is not valid YAML ({err})") from None
+    return key.strip().split("."), value
 
 
 def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | list[str] | None) -> None:
@@ -449,7 +460,7 @@ def load_scenario(
     base_dir: Path | None = None
     if isinstance(name_or_path, ScenarioConfig):
         data = name_or_path.to_dict()
-    else:
+    else:  # a name or a path
         path = Path(name_or_path)
         if not path.suffix:
             path = SCENARIO_DIR / f"{name_or_path}.yaml"
@@ -463,6 +474,9 @@ def load_scenario(
             data = yaml.safe_load(path.read_text()) or {}
         except yaml.YAMLError as err:
             raise ConfigError(f"scenario file {str(path)!r}: invalid YAML: {err}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"scenario file {str(path)!r}: expected a mapping of sections "
+                              f"at the top level, got {type(data).__name__}")
         data.setdefault("name", path.stem)
         base_dir = path.parent
     _apply_overrides(data, overrides)
@@ -490,11 +504,26 @@ def _validate(cfg: ScenarioConfig) -> None:
     _check(w.arena_size > 0, "world.arena_size", w.arena_size, "must be > 0")
     _check(w.time_step > 0, "world.time_step", w.time_step, "must be > 0")
     _check(w.max_steps >= 1, "world.max_steps", w.max_steps, "must be >= 1")
+    # upper bounds: beyond them arrays would not fit in memory or nothing is meaningful
+    for name, value, high in [
+        ("world.arena_size", w.arena_size, 1000.0), ("world.max_steps", w.max_steps, 10**6),
+        ("humans.count_max", h.count_max, 1000), ("humans.static_max", h.static_max, 1000),
+        ("obstacles.count_max", o.count_max, 1000), ("sensors.num_rays", s.num_rays, 100_000),
+        ("sensors.grid_size", s.grid_size, 4096), ("sensors.max_humans", s.max_humans, 1000),
+        ("humans.stuck_window", h.stuck_window, 10**5),
+        ("robot.command_delay_steps", r.command_delay_steps, 1000),
+        ("robot.observation_delay_steps", r.observation_delay_steps, 1000),
+    ]:
+        _check(value <= high, name, value, f"must be <= {high}")
 
     for name, value in [
         ("humans.radius", h.radius),
         ("robot.radius", r.radius),
         ("humans.pref_speed_min", h.pref_speed_min),
+        ("humans.circle_radius", h.circle_radius),
+        ("humans.goal_tolerance", h.goal_tolerance),
+        ("robot.goal_dist_min", r.goal_dist_min),
+        ("robot.wheel_radius", r.wheel_radius),
         ("humans.neighbor_dist", h.neighbor_dist),
         ("humans.time_horizon", h.time_horizon),
         ("humans.time_horizon_obst", h.time_horizon_obst),
@@ -793,5 +822,8 @@ def load_train_config(
             data = yaml.safe_load(p.read_text()) or {}
         except yaml.YAMLError as err:
             raise ConfigError(f"training config {str(p)!r}: invalid YAML: {err}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"training config {str(p)!r}: expected a mapping at the top "
+                              f"level, got {type(data).__name__}")
     _apply_overrides(data, overrides)
     return _from_dict(TrainConfig, data, "").validate()

@@ -45,14 +45,40 @@ def _build(policy: str, scenario: str):
     return make(policy, BatchedNavEnv(cfg, 1)), cfg, policy
 
 
+# test seeds stay in [TEST_SEED_BASE, TEST_SEED_BASE + MAX_TEST_SEEDS): never a training
+# or validation seed (heightnav.config)
+MAX_TEST_SEEDS = 10**12
+
+
+def check_writable(path: str | Path) -> None:
+    """Fail now, before any work, if ``path`` cannot be written."""
+    import os
+
+    path = Path(path)
+    parent = path.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise PermissionError(f"{path}: cannot create its folder ({err.strerror})") from None
+    if path.is_dir():
+        raise IsADirectoryError(f"{path}: is a folder")
+    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise PermissionError(f"{path}: not writable")
+
+
 def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 500,
-             seed_offset: int = 0, num_envs: int = 50, progress: bool = True
-             ) -> dict[str, Any]:
-    """Metrics per scenario plus per-episode records."""
+             seed_offset: int = 0, num_envs: int = 50, progress: bool = True,
+             on_scenario=None) -> dict[str, Any]:
+    """Metrics per scenario plus per-episode records; ``on_scenario(results)`` is called
+    after each finished scenario (e.g. to write partial results)."""
     if isinstance(scenarios, str):
         scenarios = list(TABLE_SCENARIOS) if scenarios == "all" else [scenarios]
     if episodes < 1:
         raise ValueError(f"--episodes {episodes}: must be >= 1")
+    if seed_offset < 0 or seed_offset + episodes > MAX_TEST_SEEDS:
+        raise ValueError(f"--seed-offset {seed_offset}: test seeds must stay in "
+                         f"[0, {MAX_TEST_SEEDS}) past TEST_SEED_BASE, away from training "
+                         "and validation seeds")
     seeds = TEST_SEED_BASE + int(seed_offset) + np.arange(episodes)
     results: dict[str, Any] = {"policy": policy, "episodes_per_scenario": episodes,
                                "seed_offset": seed_offset, "scenarios": {}}
@@ -77,6 +103,8 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
         summary["label"] = label
         summary["records"] = records
         results["scenarios"][name] = summary
+        if on_scenario is not None:
+            on_scenario(results)
         if results.get("interrupted"):
             break
     return results
@@ -141,8 +169,12 @@ def save_failures(results: dict[str, Any], out_dir: str | Path, limit: int = 20)
 
 def write_results(results: dict[str, Any], json_path: str | None, csv_path: str | None) -> None:
     if json_path:
-        Path(json_path).parent.mkdir(parents=True, exist_ok=True)
-        Path(json_path).write_text(json.dumps(results, indent=1, default=float))
+        # atomic: a reader (or a crash mid-write) never sees half a file
+        path = Path(json_path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(results, indent=1, default=float))
+        tmp.replace(path)
     if csv_path:
         Path(csv_path).parent.mkdir(parents=True, exist_ok=True)
         with open(csv_path, "w", newline="") as f:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import signal
 import time
 from collections import deque
@@ -74,6 +75,28 @@ EVAL_FIELDS = ["update", "timesteps", "episodes", "success_rate", "collision_rat
                "timeout_rate", "nav_time", "path_length", "mean_return"]
 
 
+def lock_run_dir(out: Path):
+    """An exclusive lock on ``out/.lock`` held while the returned file is open. A second
+    trainer in the same folder fails at once; a lock left by a dead process is no lock
+    (the OS releases it with the process)."""
+    import fcntl
+
+    handle = open(out / ".lock", "a+")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        holder = handle.read().strip() or "another process"
+        handle.close()
+        raise RuntimeError(f"{out} is in use by a running heightnav train ({holder}): wait "
+                           "for it or use another --out") from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"pid {os.getpid()}")
+    handle.flush()
+    return handle
+
+
 class Trainer:
     """Trains ``cfg.policy`` on ``cfg.scenario``; writes everything under ``out_dir``."""
 
@@ -134,6 +157,7 @@ class Trainer:
         last_update = self.num_updates if max_updates is None else \
             min(self.num_updates, self.update + max_updates)
         self.out.mkdir(parents=True, exist_ok=True)
+        lock = lock_run_dir(self.out)  # one trainer per run folder
         cfg.save(self.out / "config.yaml")
         self.scenario.save(self.out / "scenario.yaml")
         csv_file, csv_writer = self._open_csv("progress.csv", CSV_FIELDS)
@@ -199,6 +223,7 @@ class Trainer:
             if tb is not None:
                 tb.close()
             self._restore_signal_handlers(old_handlers)
+            lock.close()  # releases the lock
         return {"update": self.update, "timesteps": self.global_step,
                 "stopped_by_signal": self._stop_signal, **row}
 
