@@ -156,8 +156,10 @@ class RobotConfig:
     inside a smaller arena; map start regions take precedence); 0: the start anywhere
     free and the goal in a random direction."""
     min_crossed_obstacles: int = 0
-    """Wanted number of obstacles the start-goal segment crosses (reference: 4);
-    when it cannot be met the rule is dropped and the fallback is counted."""
+    """Wanted number of obstacles the start-goal segment crosses. The reference asks for
+    4 but, after 100 failed tries, sets the requirement to min(0, k - 1) = 0
+    (``crowd_sim_var_human.py:91-97,121``): in effect it never applies, hence 0 here. When
+    > 0 the best of max_placement_tries pairs is kept and a miss is counted."""
     max_placement_tries: int = 200
     """Tries to place start and goal before falling back (counted)."""
     kinematics: str = "diff_drive"

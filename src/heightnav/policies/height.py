@@ -67,8 +67,9 @@ class HeightNet(RecurrentActorCritic):
         Args:
             hh_attention: human-human self-attention (off: ablation "RH").
             rh_attention: robot-human attention (off: ablation "HH"; both off: "no attn").
-            egocentric: express the goal and the humans in the robot frame (x forward);
-                False feeds the raw world-frame observation as the reference does.
+            egocentric: express the goal and the humans in the robot frame (x forward),
+                as the reference's observation does (``crowd_sim_tb2_obs.py:149-161``);
+                False feeds the world-frame observation unchanged.
             point_cloud_scale: ray distances are divided by this (m) before the CNN.
             attention_out_proj: keep the HH attention's output projection (reference);
                 it is redundant (a Linear follows) and False saves its cost.

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from .._numba_cache import notice_first_compile
 from ..config import ScenarioConfig, load_scenario
 from .dynamics import N_ACTIONS, step_dynamics
 from .geometry import ray_table
@@ -136,6 +137,7 @@ class BatchedNavEnv:
         if int(num_envs) < 1:
             raise ValueError(f"num_envs={num_envs!r}: must be >= 1")
         self.cfg = load_scenario(scenario, overrides)
+        notice_first_compile()
         self.num_envs = int(num_envs)
         self.autoreset = autoreset
         self.params = make_params(self.cfg)
