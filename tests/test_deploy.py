@@ -104,3 +104,42 @@ def test_deploy_subgoals_equal_the_simulator_provider(frame):
         if s.outcome[0]:
             break
     assert len(errors) > 20 and np.mean(errors) <= tol / 2
+
+
+def _checkpoint(tmp_path, scenario_overrides=None):
+    from heightnav.config import load_scenario
+    from heightnav.rl.checkpoint import save_checkpoint
+
+    scenario = load_scenario("train", scenario_overrides)
+    torch.manual_seed(0)
+    net = make("height", scenario=scenario)
+    return save_checkpoint({"config": {"policy": "height", "policy_kwargs": {}},
+                            "scenario": scenario.to_dict(), "model": net.state_dict()},
+                           tmp_path / "p.pt")
+
+
+def test_the_controller_executes_what_the_simulator_does(tmp_path):
+    """A TurtleBot policy's commands become the simulator's executed motion (the wheel
+    clip); an ideal-unicycle policy's stay as commanded."""
+    from heightnav.deploy.controller import Controller, run_in_process
+    from heightnav.sim.dynamics import wheel_limited
+    from heightnav.sim.env import BatchedNavEnv
+
+    rects = np.zeros((0, 5))
+    ctrl = Controller(str(_checkpoint(tmp_path)), rects, 6.0)
+    for v, w in [(0.5, 1.0), (-0.5, -1.0), (0.3, 0.2), (0.0, 1.0)]:
+        assert ctrl.executed(v, w) == pytest.approx(wheel_limited(v, w, 0.035, 0.23, 11.5))
+    assert ctrl.executed(0.5, 0.0) == pytest.approx((0.4025, 0.0))
+    # what the simulator executes for the same command
+    env = BatchedNavEnv("train", 1, overrides={"robot.start_delay_steps": 0,
+                                               "robot.command_delay_steps": 0,
+                                               "robot.wheel_noise_std": 0.0}, autoreset=False)
+    env.reset(seed=1)
+    for _ in range(10):
+        env.step(np.array([8]))  # +dv, +dw: commanded (0.5, 1.0)
+    assert tuple(env.state.exec_vw[0]) == pytest.approx(ctrl.executed(0.5, 1.0))
+    ideal = Controller(str(_checkpoint(tmp_path / "u", ["robot.kinematics=unicycle"])),
+                       rects, 6.0)
+    assert ideal.executed(0.5, 1.0) == (0.5, 1.0)
+    # the in-process deploy loop still runs a whole episode on the faithful world
+    assert run_in_process(str(_checkpoint(tmp_path)), "train", 0)["steps"] > 0

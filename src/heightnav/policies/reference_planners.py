@@ -46,8 +46,10 @@ _STUCK_ACTION = 3 * 2 + 0  # +dv, -dw (the reference's stuck_action 2)
 
 @njit(cache=True)
 def _edge_points(x0, y0, x1, y1, spacing, out, n):
-    """The reference's sampling of an axis-aligned rectangle's outline (corner (x1, y1),
-    then points every ``spacing`` along the four edges, duplicates skipped)."""
+    """The reference's sampling of an axis-aligned rectangle's outline: corner (x1, y1),
+    then points every ``spacing`` along the bottom and top edges, then along the left and
+    right ones (the reference skips repeated points; kept here, they cannot change the
+    nearest distance)."""
     out[n, 0], out[n, 1] = x1, y1
     n += 1
     k = 0
