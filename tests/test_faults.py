@@ -114,3 +114,16 @@ def test_numbers_in_exponent_notation_and_bad_files(tmp_path):
     path = tmp_path / "ok.yaml"
     path.write_text(yaml.safe_dump({"robot": {"wheel_noise_std": "1.5e-1"}}))
     assert load_scenario(path).robot.wheel_noise_std == 0.15
+
+
+def test_a_new_run_removes_temp_files_a_killed_writer_left(tmp_path):
+    out = tmp_path / "run"
+    (out / "checkpoints").mkdir(parents=True)
+    stray = out / "checkpoints" / ".latest.pt.tmp12345"
+    stray.write_bytes(b"half a checkpoint")
+    keep = out / "checkpoints" / "notes.txt"
+    keep.write_text("mine")
+    r = _cli("train", "--out", str(out), "--no-progress", "--set", *TINY, "total_steps=32")
+    assert r.returncode == 0, r.stderr
+    assert not stray.exists() and keep.exists()
+    assert (out / "checkpoints" / "latest.pt").exists()

@@ -91,6 +91,8 @@ def test_exported_graph_matches_torch_over_an_episode(checkpoints, fmt, name):
 
 def test_exported_graph_has_a_dynamic_batch(checkpoints):
     graph = GraphPolicy(export_graph(checkpoints["height"], checkpoints["tmp"] / "b.onnx"))
+    # the export leaves only its file: no temp file or external-data side file
+    assert not list(checkpoints["tmp"].glob("b.onnx?*")), list(checkpoints["tmp"].iterdir())
     net, scenario = load_policy(checkpoints["height"])
     env = BatchedNavEnv(scenario, 7)
     obs, _ = env.reset(seed=3)

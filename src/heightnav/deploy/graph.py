@@ -113,6 +113,11 @@ def export_graph(checkpoint: str | Path, path: str | Path, fmt: str | None = Non
         entry.key, entry.value = "heightnav", meta
         onnx.save(model, str(tmp))
     tmp.replace(path)
+    # the exporter may have written the weights beside the temp file; onnx.save above
+    # embedded them, so that side file is a stray
+    side = tmp.with_name(tmp.name + ".data")
+    if side.exists():
+        side.unlink()
     return path
 
 

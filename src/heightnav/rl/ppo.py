@@ -158,6 +158,10 @@ class Trainer:
             min(self.num_updates, self.update + max_updates)
         self.out.mkdir(parents=True, exist_ok=True)
         lock = lock_run_dir(self.out)  # one trainer per run folder
+        # temp files of checkpoint writes a killed process left (save_checkpoint names
+        # them .NAME.tmpPID); under the lock nobody else is writing
+        for stray in self.ckpt_dir.glob(".*.tmp*") if self.ckpt_dir.is_dir() else ():
+            stray.unlink()
         cfg.save(self.out / "config.yaml")
         self.scenario.save(self.out / "scenario.yaml")
         csv_file, csv_writer = self._open_csv("progress.csv", CSV_FIELDS)
