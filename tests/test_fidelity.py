@@ -203,7 +203,7 @@ def _reference_humans(rng, robot, goal, n_dyn, n_static):
         while True:
             ang = rng.uniform(-math.pi, math.pi)
             p = 4.0 * np.array([math.cos(ang), math.sin(ang)]) + rng.uniform(-2, 2, 2)
-            if np.any(np.abs(p) > lim) or (dynamic and np.any(np.abs(p) > lim)):
+            if np.any(np.abs(p) > lim):  # outside the walls (so is the mirrored goal)
                 continue
             if np.linalg.norm(p - robot) < (3.0 if dynamic else 1.5):
                 continue

@@ -136,7 +136,7 @@ def test_dwa_reference_matches_the_authors_rules():
     assert _drive("dwa_reference", _authors_dwa, n_envs=3, steps=60) >= 0.99
 
 
-def test_reference_planners_are_weaker_than_the_tuned_ones_and_labelled():
+def test_reference_planners_are_labelled_and_refuse_rotated_obstacles():
     from heightnav.eval.report import method_label
 
     assert method_label("dwa") == "DWA (tuned)"

@@ -13,6 +13,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..sim.dynamics import wheel_limited
 from .observer import DeployObserver
 
 
@@ -192,8 +193,6 @@ class Controller:
         publishing this makes any base drive what the policy was trained with."""
         if self.wheels is None:
             return v, w
-        from ..sim.dynamics import wheel_limited
-
         ev, ew = wheel_limited(v, w, *self.wheels)
         return float(ev), float(ew)
 

@@ -230,8 +230,7 @@ class PolicyNode(Node):
             if stamp - clock > self.stale_s:
                 return (f"{what} stamped {stamp - clock:.3f} s in the future of the node "
                         "clock: stopping")
-        if self.pending is not None and now - self.people_stamp > 0 and \
-                time.perf_counter() - self.pending[2] > self.stale_s:
+        if self.pending is not None and time.perf_counter() - self.pending[2] > self.stale_s:
             return (f"no pose matches the detections stamped {self.pending[1]:.3f} (latest "
                     f"pose {self.odom_stamp:.3f}) within {self.stale_s} s: stopping")
         return None

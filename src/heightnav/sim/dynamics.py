@@ -4,7 +4,7 @@ reward and termination - all on the state *after* the action (no one-step lag).
 Order within a step (every env independently):
 
 1. the action changes the commanded (v, w); the robot model gives the executed motion
-   over the step (:func:`executed_motion`: command delay, start delay, then the ideal
+   over the step (``_robot_motion``: command delay, start delay, then the ideal
    unicycle, the wheel-limited differential drive with wheel noise, or the bicycle);
 2. dynamic humans get preferred velocities towards their goals and ORCA computes
    their new velocities against the state at time t (the robot is an agent moving
