@@ -696,6 +696,11 @@ def _validate_map(cfg: ScenarioConfig) -> None:
 TRAIN_SEED_STRIDE = 1_000_000_000
 VALIDATION_SEED_BASE = 1_000_000_000_000
 TEST_SEED_BASE = 2_000_000_000_000
+# A data-parallel run (TrainConfig.workers) splits its seed range into MAX_WORKERS blocks:
+# worker w draws from seed * TRAIN_SEED_STRIDE + w * WORKER_SEED_STRIDE on (worker 0 is
+# the single-process run's stream: one worker trains exactly as before).
+MAX_WORKERS = 64
+WORKER_SEED_STRIDE = TRAIN_SEED_STRIDE // MAX_WORKERS
 
 
 @dataclass
@@ -753,12 +758,26 @@ class TrainConfig:
     rollout_steps: int = 32
     """Steps per env per update (the PPO sequence length)."""
     ppo: PPOConfig = field(default_factory=PPOConfig)
-    bf16: bool = False
-    """Run the network under bfloat16 autocast (weights and optimizer stay fp32). Only a
-    gain on CPUs with AMX / AVX512-BF16 or on GPUs: on an AVX2-only CPU torch's bf16
-    matmul is ~45x slower than fp32 (measured: 1.7 vs 79 GFLOP/s)."""
+    bf16: str = "auto"
+    """bfloat16 autocast of the PPO update (weights and optimizer stay fp32): ``on``,
+    ``off`` or ``auto``. ``auto`` is on for a GPU; on a CPU it is off unless the CPU has
+    bf16 units (AMX / AVX512-BF16) *and* a timed update step of the network is >= 10%
+    faster under bf16 (on an AVX2-only CPU torch's bf16 matmul is ~45x slower). The
+    rollout's batched forwards stay fp32 on a CPU: bf16 did not speed them up there.
+    (``true`` / ``false`` read as on / off.)"""
+    device: str = "auto"
+    """Where the networks, rollout storage and update run: ``auto`` (a GPU when there is
+    one), ``cpu``, ``cuda`` or ``cuda:N``. The simulator always runs on the CPU.
+    Checkpoints load on either."""
+    workers: int = 0
+    """Trainer processes on the CPU (data-parallel PPO): each steps num_envs / workers
+    envs and computes the gradient of its share of every minibatch; the shares are
+    averaged before one Adam step, the same on every process, so the learning per sample
+    is the one of a single process. 0 = one per usable core, at most one per 64 envs
+    (1 on a GPU). A run keeps its worker count on --resume (the episode seeds of each
+    worker are a stream of their own)."""
     torch_threads: int = 0
-    """torch intra-op threads; 0 keeps torch's default."""
+    """torch intra-op threads per worker; 0: the usable cores divided among the workers."""
     checkpoint_every: int = 50
     """Write a checkpoint every this many updates (and on Ctrl-C / SIGTERM / the end)."""
     keep_checkpoints: int = 5
@@ -791,8 +810,20 @@ class TrainConfig:
             _check(getattr(p, name) >= 0, f"ppo.{name}", getattr(p, name), "must be >= 0")
         for name in ("checkpoint_every", "keep_checkpoints", "log_every", "stats_window"):
             _check(getattr(self, name) >= 1, name, getattr(self, name), "must be >= 1")
-        for name in ("eval_every", "eval_episodes", "torch_threads"):
+        for name in ("eval_every", "eval_episodes", "torch_threads", "workers"):
             _check(getattr(self, name) >= 0, name, getattr(self, name), "must be >= 0")
+        _check(self.workers <= MAX_WORKERS, "workers", self.workers,
+               f"must be <= {MAX_WORKERS}")
+        if self.workers:
+            _check(self.num_envs % (self.workers * p.num_minibatches) == 0, "workers",
+                   self.workers, f"workers x ppo.num_minibatches must divide num_envs="
+                   f"{self.num_envs}")
+        _check(self.bf16 in ("auto", "on", "off"), "bf16", self.bf16,
+               "must be auto, on or off")
+        dev = self.device.strip().lower()
+        _check(dev in ("auto", "cpu", "cuda") or (dev.startswith("cuda:")
+               and dev[5:].isdigit()), "device", self.device,
+               "must be auto, cpu, cuda or cuda:N")
         from .policies import NETWORKS
 
         _check(self.policy in NETWORKS, "policy", self.policy,
@@ -828,4 +859,6 @@ def load_train_config(
             raise ConfigError(f"training config {str(p)!r}: expected a mapping at the top "
                               f"level, got {type(data).__name__}")
     _apply_overrides(data, overrides)
+    if isinstance(data.get("bf16"), bool):  # configs and checkpoints before "auto"
+        data["bf16"] = "on" if data["bf16"] else "off"
     return _from_dict(TrainConfig, data, "").validate()

@@ -26,18 +26,21 @@ class NetworkDriver:
     def __init__(self, net: Any, num_envs: int, deterministic: bool = True,
                  bf16: bool = False) -> None:
         self.net = net.eval()
-        self.state = net.initial_state(num_envs)
+        # the network's device (a GPU-trained one evaluates where it lives)
+        self.device = next(net.parameters()).device
+        self.state = net.initial_state(num_envs, self.device)
         self.deterministic = deterministic
         self.bf16 = bf16
 
     def __call__(self, obs: dict[str, np.ndarray], episode_start: np.ndarray) -> np.ndarray:
         from ..policies.base import obs_to_tensors
 
-        o = obs_to_tensors(obs, self.net.obs_keys)
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
+        o = obs_to_tensors(obs, self.net.obs_keys, self.device)
+        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
             actions, _, _, self.state = self.net.act(
-                o, self.state, torch.as_tensor(episode_start), self.deterministic)
-        return actions.numpy()
+                o, self.state, torch.as_tensor(episode_start, device=self.device),
+                self.deterministic)
+        return actions.cpu().numpy()
 
 
 def run_episodes(

@@ -16,8 +16,6 @@ world coordinates) are produced by the A* / pure-pursuit planners.
 
 from __future__ import annotations
 
-import math
-
 import torch
 from torch import Tensor, nn
 
@@ -27,9 +25,9 @@ from .base import (
     RecurrentActorCritic,
     conv1d_stack,
     init_linear,
-    masked_softmax,
     mlp,
     robot_frame,
+    robot_human_attention,
 )
 
 
@@ -116,11 +114,10 @@ class DSRNN(RecurrentActorCritic):
         mask = torch.cat([obs["human_mask"].bool(), obs["obstacle_circle_mask"].bool()], dim=1)
         robot_emb = self.robot_embed(robot)
         h = self.node_embed(nodes)
-        key = self.rh_key(robot_emb)[:, None, :]
-        w = masked_softmax((self.rh_query(h) * key).sum(-1) / math.sqrt(self.rh_size), mask)
+        v, w = robot_human_attention(self.rh_key(robot_emb), h, self.rh_query, self.rh_value,
+                                     mask)
         m = obs["human_mask"].shape[1]
         self.last_attention = {"rh": w[:, :m].detach(), "obstacles": w[:, m:].detach()}
-        v = (w[..., None] * self.rh_value(h)).sum(1)
         return torch.cat([self.rh_out(v), self.robot_out(robot_emb)], dim=-1)
 
 

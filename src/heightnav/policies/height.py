@@ -17,8 +17,6 @@ mean over the humans. Both off is "no attn". Scores are scaled by sqrt(d) only.
 
 from __future__ import annotations
 
-import math
-
 import torch
 from torch import Tensor, nn
 
@@ -28,9 +26,9 @@ from .base import (
     RecurrentActorCritic,
     conv1d_stack,
     init_linear,
-    masked_softmax,
     mlp,
     robot_frame,
+    robot_human_attention,
 )
 
 
@@ -131,11 +129,9 @@ class HeightNet(RecurrentActorCritic):
             attn["hh"] = w_hh.detach()
         h = self.human_out(h)
         if self.rh_attention:
-            key = self.rh_key(robot_emb)[:, None, :]
-            scores = (self.rh_query(h) * key).sum(-1) / math.sqrt(self.rh_size)
-            w_rh = masked_softmax(scores, mask)
+            v_h, w_rh = robot_human_attention(self.rh_key(robot_emb), h, self.rh_query,
+                                              self.rh_value, mask)
             attn["rh"] = w_rh.detach()
-            v_h = (w_rh[..., None] * self.rh_value(h)).sum(1)
         else:
             v_h = masked_mean(h, mask)
         v_rh = self.rh_out(v_h)

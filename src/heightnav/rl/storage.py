@@ -31,23 +31,25 @@ class RolloutBuffer:
     """(T, B, ...) tensors of one rollout, plus the recurrent state before step 0."""
 
     def __init__(self, obs_shapes: dict[str, tuple[tuple[int, ...], np.dtype]], t_len: int,
-                 num_envs: int, hidden_size: int) -> None:
+                 num_envs: int, hidden_size: int,
+                 device: torch.device | str | None = None) -> None:
         self.t_len, self.num_envs = t_len, num_envs
+        dev = {"device": device}
         self.obs = {k: torch.zeros((t_len, num_envs, *shape),
-                                   dtype=torch.bool if dt == np.bool_ else torch.float32)
+                                   dtype=torch.bool if dt == np.bool_ else torch.float32, **dev)
                     for k, (shape, dt) in obs_shapes.items()}
-        self.actions = torch.zeros(t_len, num_envs, dtype=torch.long)
-        self.log_probs = torch.zeros(t_len, num_envs)
-        self.values = torch.zeros(t_len, num_envs)
-        self.rewards = torch.zeros(t_len, num_envs)
-        self.dones = torch.zeros(t_len, num_envs, dtype=torch.bool)
-        self.episode_starts = torch.zeros(t_len, num_envs, dtype=torch.bool)
-        self.initial_state = torch.zeros(num_envs, hidden_size)
-        self.advantages = torch.zeros(t_len, num_envs)
-        self.returns = torch.zeros(t_len, num_envs)
+        self.actions = torch.zeros(t_len, num_envs, dtype=torch.long, **dev)
+        self.log_probs = torch.zeros(t_len, num_envs, **dev)
+        self.values = torch.zeros(t_len, num_envs, **dev)
+        self.rewards = torch.zeros(t_len, num_envs, **dev)
+        self.dones = torch.zeros(t_len, num_envs, dtype=torch.bool, **dev)
+        self.episode_starts = torch.zeros(t_len, num_envs, dtype=torch.bool, **dev)
+        self.initial_state = torch.zeros(num_envs, hidden_size, **dev)
+        self.advantages = torch.zeros(t_len, num_envs, **dev)
+        self.returns = torch.zeros(t_len, num_envs, **dev)
 
     def minibatches(self, num_minibatches: int, generator: torch.Generator):
         """Whole env sequences: a random split of the B envs into equal groups."""
-        perm = torch.randperm(self.num_envs, generator=generator)
+        perm = torch.randperm(self.num_envs, generator=generator, device=generator.device)
         for idx in perm.chunk(num_minibatches):
             yield idx, {k: v[:, idx] for k, v in self.obs.items()}

@@ -1,0 +1,181 @@
+"""Data-parallel PPO on the CPU cores: the process group of one training run.
+
+Why processes: torch's per-op threading scales ~1.6x on two cores for this network's
+small matrices, and Python threads serialize on the GIL; W single-threaded processes,
+each stepping num_envs / W envs and computing the gradient of its share of every
+minibatch, keep every core busy (the simulator included) with no policy lag.
+
+Rank 0 is the process the user started: it alone writes files, logs, evaluates and
+handles signals. Ranks 1..W-1 are spawned helpers that run the same loop on their own
+envs. Collectives (gloo, over a file store in a temp folder):
+
+* each rollout step: the moments of the discounted return (the reward normalizer is
+  the one of all envs);
+* each minibatch: the advantage moments (normalization over the whole minibatch), then
+  one all-reduce of the flat gradient with the loss statistics appended;
+* each update: the finished episodes and the stop flag (gathered to everyone).
+
+Every rank starts from the same weights (same torch seed) and applies the same averaged
+gradient with the same Adam: the weights stay bit-identical (checked at every
+checkpoint). If a helper dies, the others' next collective fails at once (the peer's
+socket closes) and rank 0 stops the rest; no checkpoint is written from a broken group.
+"""
+
+from __future__ import annotations
+
+import datetime
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+import torch
+import torch.distributed as dist
+
+# generous: rank 0 evaluates (tens of seconds) while the others wait in a collective
+COLLECTIVE_TIMEOUT = datetime.timedelta(minutes=30)
+
+
+class Group:
+    """The collectives a trainer uses; each is a no-op for a single process."""
+
+    def __init__(self, rank: int = 0, world: int = 1) -> None:
+        self.rank, self.world = rank, world
+
+    @property
+    def parallel(self) -> bool:
+        return self.world > 1
+
+    def sum_(self, tensor: torch.Tensor) -> torch.Tensor:
+        """In-place sum over the ranks (CPU tensors)."""
+        if self.world > 1:
+            dist.all_reduce(tensor)
+        return tensor
+
+    def gather(self, obj: Any) -> list[Any]:
+        """Every rank's ``obj``, in rank order, on every rank."""
+        if self.world == 1:
+            return [obj]
+        out: list[Any] = [None] * self.world
+        dist.all_gather_object(out, obj)
+        return out
+
+    def close(self) -> None:
+        if self.world > 1 and dist.is_initialized():
+            dist.destroy_process_group()
+
+
+def join_group(rank: int, world: int, store: str) -> Group:
+    dist.init_process_group("gloo", init_method=f"file://{store}", rank=rank,
+                            world_size=world, timeout=COLLECTIVE_TIMEOUT)
+    return Group(rank, world)
+
+
+class Helpers:
+    """Ranks 1..W-1 of a run, started by rank 0 (``start``) and reaped (``stop``).
+
+    Each helper is ``python -m heightnav.rl.workers FOLDER RANK WORLD``: a fresh
+    interpreter (no fork of a process holding torch's threads, and unlike
+    multiprocessing's spawn it never re-runs the caller's main script).
+    """
+
+    def __init__(self, world: int, trainer_args: dict[str, Any]) -> None:
+        self.world = world
+        self.tmp = Path(tempfile.mkdtemp(prefix="heightnav-group-"))
+        self.store = str(self.tmp / "store")
+        torch.save(trainer_args, self.tmp / "args.pt")
+        self.procs: list[subprocess.Popen] = []
+
+    def start(self) -> Group:
+        """Start the helpers, wait until each has built its trainer (the step that can
+        fail on bad input), then join the group. A helper that dies first is reported
+        with its error instead of leaving rank 0 waiting for it."""
+        for r in range(1, self.world):
+            self.procs.append(subprocess.Popen(
+                [sys.executable, "-m", "heightnav.rl.workers", str(self.tmp), str(r),
+                 str(self.world)]))
+        while True:
+            failed = self.failed()
+            if failed:
+                raise RuntimeError("training worker failed to start: " + "; ".join(failed))
+            ready = [(self.tmp / f"worker-{r}.ready").exists() for r in range(1, self.world)]
+            if all(ready):
+                break
+            time.sleep(0.05)
+        return join_group(0, self.world, self.store)
+
+    def failed(self) -> list[str]:
+        """'worker R exited with CODE: its error' for each helper that died."""
+        out = []
+        for r, p in enumerate(self.procs, start=1):
+            code = p.poll()
+            if code not in (None, 0):
+                err = self.tmp / f"worker-{r}.err"
+                why = err.read_text().strip().splitlines()[-1] if err.exists() else ""
+                out.append(f"worker {r} exited with {code}" + (f": {why}" if why else ""))
+        return out
+
+    def stop(self, graceful: bool) -> None:
+        """Wait for the helpers (they finish with rank 0), or end them at once."""
+        for p in self.procs:
+            if graceful:
+                try:
+                    p.wait(timeout=60)
+                except subprocess.TimeoutExpired:
+                    pass
+            if p.poll() is None:
+                p.terminate()
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def _die_with_parent() -> None:
+    """Linux: SIGTERM this helper when rank 0 dies, however it dies (even SIGKILL)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # elsewhere a broken collective ends the helper
+
+
+def _helper_main(folder: Path, rank: int, world: int) -> None:
+    # Ctrl-C reaches the whole process group: rank 0 decides when to stop, and tells
+    # the helpers at the end of the update
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+    store = str(folder / "store")
+    try:
+        from ..config import load_train_config
+        from .ppo import Trainer
+
+        args = torch.load(folder / "args.pt", weights_only=True)
+        cfg = load_train_config(args["cfg"])
+        trainer = Trainer(cfg, args["out"], progress=False, rank=rank, world=world,
+                          bf16=args["bf16"])
+        trainer._restore(args["state"])
+        max_updates = args["max_updates"]
+        (folder / f"worker-{rank}.ready").touch()
+        trainer.group = join_group(rank, world, store)
+        try:
+            trainer.train(max_updates=max_updates)
+        finally:
+            trainer.group.close()
+    except BaseException:
+        # rank 0 reports the last line; the whole traceback goes to stderr
+        (folder / f"worker-{rank}.err").write_text(traceback.format_exc())
+        traceback.print_exc()
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    _helper_main(Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]))

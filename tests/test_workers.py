@@ -1,0 +1,222 @@
+"""Data-parallel PPO (workers > 1): the same update as one process, checkpoints, failure."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heightnav.rl.checkpoint import load_checkpoint
+from heightnav.rl.ppo import Trainer, combine_moments
+from heightnav.rl.workers import Group
+from heightnav.sim.state import REWARD_TERMS
+
+from test_rl import TINY, _tiny_config
+
+
+class ThreadGroup(Group):
+    """The collectives of :class:`Group` between threads of one process: a test double
+    that lets two ranks' trainers be compared with a single-process one on the same
+    numbers (the real gloo group is exercised by the process tests below)."""
+
+    def __init__(self, rank, world, shared):
+        super().__init__(rank, world)
+        self.shared = shared  # {"barrier": Barrier, "slots": list}
+
+    def sum_(self, tensor):
+        slots, barrier = self.shared["slots"], self.shared["barrier"]
+        slots[self.rank] = tensor.clone()
+        barrier.wait()
+        total = slots[0].clone()
+        for other in slots[1:]:
+            total += other
+        barrier.wait()
+        tensor.copy_(total)
+        return tensor
+
+    def gather(self, obj):
+        slots, barrier = self.shared["slots"], self.shared["barrier"]
+        slots[self.rank] = obj
+        barrier.wait()
+        out = list(slots)
+        barrier.wait()
+        return out
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.lists(st.floats(-1e3, 1e3), min_size=0, max_size=20), min_size=1,
+                max_size=5))
+def test_combined_moments_equal_those_of_the_union(groups):
+    rows = []
+    for g in groups:
+        x = np.asarray(g, np.float64)
+        rows.append([len(x), x.mean() if len(x) else 0.0,
+                     ((x - x.mean()) ** 2).sum() if len(x) else 0.0])
+    mean, var, count = combine_moments(torch.tensor(rows, dtype=torch.float64))
+    union = np.concatenate([np.asarray(g, np.float64) for g in groups])
+    assert count == len(union)
+    if len(union):
+        assert mean == pytest.approx(union.mean(), abs=1e-9 * (1 + abs(union).max()))
+        assert var == pytest.approx(union.var(), rel=1e-9, abs=1e-6)
+
+
+def _fill(trainer, buffers, envs):
+    """Copy the given env columns of a reference rollout into a trainer's buffer."""
+    for name, src in buffers.items():
+        dst = getattr(trainer.buffer, name) if name != "obs" else None
+        if name == "obs":
+            for k, v in src.items():
+                trainer.buffer.obs[k].copy_(v[:, envs])
+        elif name == "initial_state":
+            dst.copy_(src[envs])
+        else:
+            dst.copy_(src[:, envs])
+
+
+def test_two_workers_take_the_same_step_as_one_process(tmp_path):
+    """One PPO update of two ranks, each with half the envs, equals the update of one
+    process on all of them: the same gradient (averaged), the same advantage
+    normalization over the whole minibatch, the same Adam step; both ranks end with
+    identical weights."""
+    torch.set_num_threads(1)
+    kw = dict(num_envs=8, rollout_steps=6, ppo={"num_minibatches": 1, "epochs": 2,
+                                               "learning_rate": 1e-3})
+    single = Trainer(_tiny_config(**kw), tmp_path / "one", progress=False, world=1, bf16=False)
+    # a real rollout of the single-process trainer, with everything it needs filled in
+    single._ep_terms = []
+    single._disc_return = np.zeros(single.local_envs)
+    obs = single._start_envs()
+    state = single.net.initial_state(8)
+    start = torch.ones(8, dtype=torch.bool)
+    single._collect(obs, state, start, np.zeros(8), np.zeros((8, len(REWARD_TERMS))))
+    b = single.buffer
+    ref = {"obs": b.obs, **{n: getattr(b, n).clone() for n in (
+        "actions", "log_probs", "values", "rewards", "dones", "episode_starts",
+        "initial_state", "advantages", "returns")}}
+    ref["obs"] = {k: v.clone() for k, v in b.obs.items()}
+    shared = {"barrier": threading.Barrier(2), "slots": [None, None]}
+    ranks = []
+    for r in (0, 1):
+        t = Trainer(_tiny_config(**kw), tmp_path / f"rank{r}", progress=False, rank=r,
+                    world=2, bf16=False)
+        t.group = ThreadGroup(r, 2, shared)
+        _fill(t, ref, slice(4 * r, 4 * r + 4))
+        ranks.append(t)
+    results = [None, None]
+
+    def run(r):
+        results[r] = ranks[r]._update()
+
+    threads = [threading.Thread(target=run, args=(r,)) for r in (0, 1)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    expected = single._update()
+    for name, p in single.net.named_parameters():
+        p0 = dict(ranks[0].net.named_parameters())[name]
+        p1 = dict(ranks[1].net.named_parameters())[name]
+        assert torch.equal(p0, p1), name  # the ranks never drift apart
+        torch.testing.assert_close(p0, p, rtol=1e-4, atol=2e-6, msg=name)
+    for k in ("policy_loss", "value_loss", "entropy", "approx_kl"):
+        assert results[0][k] == pytest.approx(expected[k], rel=1e-4, abs=1e-6), k
+
+
+def _run_cli(args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "heightnav.cli", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
+
+
+def _worker_pids(parent):
+    out = subprocess.run(["pgrep", "-P", str(parent), "-f", "heightnav.rl.workers"],
+                         capture_output=True, text=True).stdout
+    return [int(x) for x in out.split()]
+
+
+TINY_SETS = ["num_envs=16", "rollout_steps=8", "ppo.num_minibatches=2", "ppo.epochs=1",
+             "eval_every=0", "workers=2", "bf16=off", "policy_kwargs.head_sizes=[32,32]",
+             "policy_kwargs.human_embed_size=32", "policy_kwargs.hh_heads=2",
+             "scenario_overrides=[" + ",".join(TINY) + "]"]
+
+
+def test_two_worker_run_resumes_and_keeps_every_row(tmp_path):
+    out = tmp_path / "run"
+    sets = [*TINY_SETS, "total_steps=1280", "checkpoint_every=2"]
+    proc = _run_cli(["train", "--out", str(out), "--no-progress", "--set", *sets])
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    ckpt = load_checkpoint(out)
+    assert ckpt["config"]["workers"] == 2
+    assert ckpt["counters"]["update"] == 10
+    seeds = ckpt["counters"]["worker_next_seeds"]
+    assert len(seeds) == 2 and seeds[1] > seeds[0]  # worker 1 draws from its own block
+    assert len(ckpt["rng"]["worker_generators"]) == 2
+    proc = _run_cli(["train", "--resume", str(out), "--no-progress", "--set",
+                     "total_steps=1920"])
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    rows = list(csv.DictReader(open(out / "progress.csv")))
+    assert [int(r["update"]) for r in rows] == list(range(1, 16))
+    assert int(load_checkpoint(out)["counters"]["worker_next_seeds"][1]) > seeds[1]
+
+
+def test_a_dead_worker_stops_the_run_with_its_checkpoint_and_no_hang(tmp_path):
+    out = tmp_path / "run"
+    sets = [*TINY_SETS, "total_steps=100000000", "checkpoint_every=1"]
+    proc = _run_cli(["train", "--out", str(out), "--no-progress", "--set", *sets])
+    deadline = time.monotonic() + 240
+    while not (out / "checkpoints" / "latest.pt").exists():
+        assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()[0]
+        time.sleep(0.2)
+    helpers = _worker_pids(proc.pid)
+    assert len(helpers) == 1
+    os.kill(helpers[0], signal.SIGKILL)
+    log, _ = proc.communicate(timeout=120)  # a hang fails here
+    assert proc.returncode != 0
+    assert "worker 1 exited with -9" in log, log
+    assert load_checkpoint(out)["counters"]["update"] >= 1  # the last periodic one stands
+
+
+def test_sigterm_to_rank_0_stops_every_worker_with_a_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    sets = [*TINY_SETS, "total_steps=100000000", "checkpoint_every=1000"]
+    proc = _run_cli(["train", "--out", str(out), "--no-progress", "--set", *sets])
+    deadline = time.monotonic() + 240
+    while not (out / "progress.csv").exists() or \
+            len((out / "progress.csv").read_text().splitlines()) < 3:
+        assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()[0]
+        time.sleep(0.2)
+    helpers = _worker_pids(proc.pid)
+    proc.send_signal(signal.SIGTERM)
+    log, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, log
+    ckpt = load_checkpoint(out)
+    rows = list(csv.DictReader(open(out / "progress.csv")))
+    assert ckpt["counters"]["update"] == int(rows[-1]["update"])
+    for pid in helpers:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA GPU on this machine")
+def test_training_on_cuda_runs_updates_and_its_checkpoint_loads_on_cpu(tmp_path):
+    from heightnav.rl.checkpoint import load_policy
+
+    cfg = _tiny_config(total_steps=4 * 128, rollout_steps=8, num_envs=16, device="cuda",
+                       ppo={"num_minibatches": 2, "epochs": 1})
+    trainer = Trainer(cfg, tmp_path / "run", progress=False)
+    assert next(trainer.net.parameters()).is_cuda and trainer.buffer.rewards.is_cuda
+    result = trainer.train()
+    assert result["update"] == 4 and np.isfinite(result["policy_loss"])
+    net, _ = load_policy(tmp_path / "run")
+    assert not next(net.parameters()).is_cuda
+    ev = trainer.evaluate(4)
+    assert ev["episodes"] == 4
