@@ -13,7 +13,14 @@ seed: 0
 total_steps: 30000000
 num_envs: 256
 rollout_steps: 16
-bf16: false
+# speed settings, chosen on the machine at hand (see the README's speed section): the
+# update under bf16 where a timed step says it is faster (AMX CPUs, GPUs), one trainer
+# process per core (data-parallel), the GPU when there is one. Results are reproducible
+# bit for bit on one machine; across machines pin them (e.g. bf16: off, workers: 2).
+# The shipped model was trained before these existed (single process, fp32).
+bf16: auto
+workers: 0
+device: auto
 ppo:
   learning_rate: 0.0003
   anneal_lr: true

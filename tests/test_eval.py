@@ -91,6 +91,35 @@ def test_report_marks_the_best_value_per_scenario(tmp_path):
         report([bad])
 
 
+@pytest.mark.parametrize("content, why", [
+    (b"\xff\xfe\x00binary", "not a heightnav eval JSON"),
+    (b'{"scenarios": {"train": {"success_rate": 0.5', "not a heightnav eval JSON"),
+    (b'"scenarios"', "no 'scenarios' mapping"),
+    (b'[{"scenarios": {}}]', "no 'scenarios' mapping"),
+    (b'{"scenarios": ["train"]}', "no 'scenarios' mapping"),
+    (b'{"scenarios": {"train": 0.9}}', "not a metrics mapping"),
+    (b'{"name": 3, "scenarios": {}}', "'name' must be a string"),
+])
+def test_report_refuses_malformed_results_with_the_file_named(tmp_path, capsys, content,
+                                                               why):
+    bad = tmp_path / "bad.json"
+    bad.write_bytes(content)
+    assert main(["report", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert why in err and "bad.json" in err
+
+
+def test_report_labels_a_partial_eval(tmp_path, capsys):
+    from heightnav.eval.report import report
+
+    m = {"episodes": 10, "success_rate": 0.5, "collision_rate": 0.2, "timeout_rate": 0.3}
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps({"name": "height", "partial": True, "scenarios": {"train": m}}))
+    md = report([path])
+    assert "height (partial)" in md
+    assert "partial eval" in capsys.readouterr().err
+
+
 def test_network_records_do_not_depend_on_the_batch_size():
     import torch
 

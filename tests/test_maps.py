@@ -65,3 +65,60 @@ def test_bad_map_files_name_the_problem(tmp_path):
     bad.write_text("image: x.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
     with pytest.raises(MapError, match="does not exist"):
         load_map(bad)
+
+
+def _good_map(tmp_path):
+    return save_map(_hallway(), 0.05, (-1.5, -1.0), tmp_path / "hall.yaml")
+
+
+@pytest.mark.parametrize("line, why", [
+    ("resolution: .nan", "resolution"),
+    ("resolution: .inf", "resolution"),
+    ("resolution: true", "resolution"),
+    ("resolution: '0.05'", "resolution"),
+    ("origin: [0, .nan, 0]", "origin"),
+    ("origin: [0, zero, 0]", "origin"),
+    ("origin: [0]", "origin"),
+    ("occupied_thresh: -1", "occupied_thresh"),
+    ("occupied_thresh: 1.5", "occupied_thresh"),
+    ("occupied_thresh: .nan", "occupied_thresh"),
+    ("free_thresh: high", "free_thresh"),
+    ("negate: 2", "negate"),
+    ("mode: weird", "mode"),
+    ("image: [a, b]", "image"),
+    ("image: ''", "image"),
+])
+def test_bad_map_fields_are_named_not_loaded(tmp_path, line, why):
+    import yaml
+
+    path = _good_map(tmp_path)
+    meta = yaml.safe_load(path.read_text())
+    meta.update(yaml.safe_load(line))
+    path.write_text(yaml.safe_dump(meta))
+    with pytest.raises(MapError, match=why):
+        load_map(path)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "random bytes", "empty", "text"])
+def test_damaged_map_images_give_a_clear_error(tmp_path, damage):
+    path = _good_map(tmp_path)
+    image = path.with_suffix(".pgm")
+    data = image.read_bytes()
+    rng = np.random.default_rng(0)
+    image.write_bytes({"truncated": data[: len(data) // 3],
+                       "random bytes": rng.integers(0, 256, 5000, np.uint8).tobytes(),
+                       "empty": b"",
+                       "text": b"this is not an image\n"}[damage])
+    with pytest.raises(MapError, match="cannot be read|not a 2D"):
+        load_map(path)
+
+
+def test_a_map_with_no_free_cell_is_refused(tmp_path):
+    path = save_map(np.ones((20, 30), bool), 0.05, (0.0, 0.0), tmp_path / "full.yaml")
+    with pytest.raises(MapError, match="every cell is occupied"):
+        load_map(path)
+    # the usual cause: an image drawn with the other convention; negate says which
+    path = _good_map(tmp_path)
+    path.write_text(path.read_text().replace("negate: 0", "negate: 1"))
+    grid = load_map(path)  # a hallway inverted still has free cells: loads
+    assert grid.occupied.any() and not grid.occupied.all()

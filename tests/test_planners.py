@@ -10,6 +10,7 @@ from worlds import custom_world as _custom_world
 from heightnav.policies import make
 from heightnav.policies.astar import GridPlanner, astar_grid, pure_pursuit_subgoal, waypoints
 from heightnav.policies.planners import best_actions, holonomic_to_unicycle
+from heightnav.sim.env import BatchedNavEnv
 
 PLANNERS = ("dwa", "orca", "social_force", "astar")
 
@@ -167,3 +168,31 @@ def test_the_crossing_human_really_blocks_a_robot_that_ignores_humans():
                             human=((0.5, y0), (0.5, 5.0)))
         outcomes.append(_run("astar", env)[0]["outcome"])
     assert outcomes == ["collision_human"] * len(CROSSING_STARTS)
+
+
+def test_final_obs_of_an_ended_episode_carries_that_episodes_plan():
+    """The truncation bootstrap values the ending episode: its final observation's
+    waypoints and sub-goal come from the ending episode's path, not from the next
+    episode the env has already reset to (the bug of issue 17)."""
+    from heightnav.policies.astar import PlannerInputs
+
+    env = BatchedNavEnv("hallway", 6, autoreset=True, overrides={"world.max_steps": 15})
+    extra = PlannerInputs(env, ("waypoints", "subgoal"), lookahead=1.5)
+    obs, _ = env.reset(seed=7)
+    obs = extra(obs)
+    rng = np.random.default_rng(0)
+    checked = 0
+    for _ in range(40):
+        before = {k: obs[k].copy() for k in ("waypoints", "subgoal")}
+        paths = [extra.follower.path(b).copy() for b in range(env.num_envs)]
+        obs, _, _, _, info = env.step(rng.integers(0, 9, env.num_envs))
+        obs, info = extra.after_step(obs, info)
+        for b in np.flatnonzero(info["done"]):
+            final = info["final_obs"]
+            np.testing.assert_array_equal(final["waypoints"][b], before["waypoints"][b])
+            expected = pure_pursuit_subgoal(paths[b], final["robot"][b, :2].astype(float), 1.5)
+            np.testing.assert_allclose(final["subgoal"][b], expected, atol=1e-6)
+            # the env has moved on: the new episode's plan is another one
+            assert not np.array_equal(obs["waypoints"][b], final["waypoints"][b])
+            checked += 1
+    assert checked >= 6

@@ -175,3 +175,23 @@ def test_every_baseline_network_trains_and_evaluates(tmp_path, policy):
     assert trainer.update == 2
     result = trainer.evaluate(4)
     assert result["episodes"] == 4
+
+
+def test_a_resumed_run_continues_the_logged_rates_instead_of_nan(tmp_path):
+    out = tmp_path / "run"
+    # 4-step rollouts, 30-step episodes: the resumed run's first update (fresh envs)
+    # finishes no episode, so its rates can only come from the stored window
+    cfg = _tiny_config(total_steps=20 * 16 * 4, rollout_steps=4, num_envs=16,
+                       scenario_overrides=[*TINY, "world.max_steps=30"],
+                       ppo={"num_minibatches": 2, "epochs": 1})
+    Trainer(cfg, out, progress=False).train(max_updates=10)
+    before = list(csv.DictReader(open(out / "progress.csv")))
+    assert before[-1]["success_rate"] != "nan"
+    Trainer(cfg, out, resume=True, progress=False).train(max_updates=1)
+    rows = list(csv.DictReader(open(out / "progress.csv")))
+    assert len(rows) == 11 and rows[10]["success_rate"] != "nan"
+    if rows[10]["episodes"] == before[-1]["episodes"]:  # nothing new: the same window
+        for k in ("success_rate", "collision_rate", "timeout_rate", "ep_length_mean"):
+            assert rows[10][k] == before[-1][k], k
+    ckpt = load_checkpoint(out)
+    assert len(ckpt["recent"]["episodes"]) == len(ckpt["recent"]["terms"]) > 0

@@ -13,13 +13,12 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_rl import TINY, _tiny_config
 
 from heightnav.rl.checkpoint import load_checkpoint
 from heightnav.rl.ppo import Trainer, combine_moments
 from heightnav.rl.workers import Group
 from heightnav.sim.state import REWARD_TERMS
-
-from test_rl import TINY, _tiny_config
 
 
 class ThreadGroup(Group):

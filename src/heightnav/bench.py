@@ -214,3 +214,105 @@ def bench_planners(scenario: str = "train", batch: int = 64, steps: int = 200,
         print(f"  {name:14s} {us:9.1f} us per env-step")
         sys.stdout.flush()
     return results
+
+
+# configs/height.yaml's run (the shipped HEIGHT), for an installed package too
+TUNED_TRAIN = {
+    "policy": "height",
+    "policy_kwargs": {"human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
+                      "head_sizes": [128, 128]},
+    "num_envs": 256, "rollout_steps": 16,
+    "ppo": {"epochs": 1, "num_minibatches": 4, "normalize_rewards": True},
+}
+# what the trainer of 94a2075 and before did: one process, torch's threads, fp32
+SINGLE_PROCESS = {"workers": 1, "bf16": "off", "torch_threads": 0}
+
+
+def time_train(data: dict, updates: int, warmup: int = 2) -> dict[str, float]:
+    """End-to-end env-steps/s of ``updates`` PPO updates after ``warmup`` ones, and the
+    split of rank 0's time per env-step (simulator, rollout forwards, PPO update, rest).
+    In a data-parallel run the ranks move in lock step, so rank 0's time is the run's."""
+    import csv
+    import tempfile
+
+    import torch
+
+    from .config import load_train_config
+    from .rl import ppo
+
+    cfg = load_train_config({**data, "eval_every": 0, "checkpoint_every": 10**6,
+                             "total_steps": 10**9})
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = ppo.Trainer(cfg, tmp, progress=False)
+        parts = {"sim": 0.0, "forward": 0.0}
+        marks: list[dict[str, float]] = []
+        env_step, net_call, update_call = trainer.env.step, trainer.net.forward, trainer._update
+
+        def timed_step(*a, **k):
+            t0 = time.perf_counter()
+            out = env_step(*a, **k)
+            parts["sim"] += time.perf_counter() - t0
+            return out
+
+        def timed_forward(*a, **k):
+            t0 = time.perf_counter()
+            out = net_call(*a, **k)
+            if not torch.is_grad_enabled():
+                parts["forward"] += time.perf_counter() - t0
+            return out
+
+        def marked_update(*a, **k):
+            marks.append(dict(parts))  # the rollout's parts, before the update
+            return update_call(*a, **k)
+
+        trainer.env.step, trainer.net.forward = timed_step, timed_forward
+        trainer._update = marked_update
+        trainer.train(max_updates=warmup + updates)
+        rows = list(csv.DictReader(open(f"{tmp}/progress.csv")))[warmup:]
+        workers, bf16, threads = trainer.world, trainer.bf16, torch.get_num_threads()
+    steps = updates * trainer.batch_steps
+    roll = sum(float(r["rollout_s"]) for r in rows)
+    upd = sum(float(r["update_s"]) for r in rows)
+    sim = marks[-1]["sim"] - marks[warmup - 1]["sim"] if warmup else marks[-1]["sim"]
+    fwd = marks[-1]["forward"] - marks[warmup - 1]["forward"] if warmup else \
+        marks[-1]["forward"]
+    # marks[-1] is taken before the last update, after its rollout: all measured rollouts.
+    # Wall time per env-step of the run (the ranks work in parallel)
+    total = roll + upd
+    return {"fps": steps / total, "workers": workers, "bf16": bf16, "threads": threads,
+            "sim_us": sim / steps * 1e6, "forward_us": fwd / steps * 1e6,
+            "update_us": upd / steps * 1e6,
+            "other_us": (roll - sim - fwd) / steps * 1e6}
+
+
+def bench_train(config: str | None = None, updates: int = 8, sizes: tuple[str, ...] = (
+        "tuned", "reference")) -> dict[str, dict[str, float]]:
+    """``heightnav bench train``: the trainer as it runs by default (workers, bf16 and
+    threads chosen on this machine) against the single-process fp32 trainer of earlier
+    releases, measured in the same run, at the tuned and at the reference network sizes.
+    Each measurement runs in a fresh process."""
+    import yaml
+
+    base = dict(TUNED_TRAIN)
+    if config is not None:
+        base = yaml.safe_load(Path(config).read_text()) or {}
+    print(f"heightnav bench train: {config or 'configs/height.yaml settings'}; "
+          f"{updates} updates of {base.get('num_envs', 64) * base.get('rollout_steps', 32)} "
+          "env-steps after 2 warm-up updates; each in a fresh process")
+    results: dict[str, dict[str, float]] = {}
+    for size in sizes:
+        data = dict(base)
+        if size == "reference":
+            data["policy_kwargs"] = {}  # the network's defaults are the paper's sizes
+        for label, extra in (("single process fp32", SINGLE_PROCESS), ("default", {})):
+            r = _isolated(time_train, {**data, **extra}, updates)
+            results[f"{size} {label}"] = r
+            print(f"  {size:9s} {label:20s} {r['fps']:9,.0f} env-steps/s  (workers {r['workers']},"
+                  f" bf16 {'on' if r['bf16'] else 'off'}, {r['threads']} threads)  per env-step:"
+                  f" sim {r['sim_us']:.1f} us, rollout forward {r['forward_us']:.1f}, update "
+                  f"{r['update_us']:.1f}, rest {r['other_us']:.1f}")
+            sys.stdout.flush()
+        ratio = results[f"{size} default"]["fps"] / results[f"{size} single process fp32"]["fps"]
+        results[f"{size} ratio"] = {"fps": ratio}
+        print(f"  {size:9s} default / single process fp32: {ratio:.2f}x")
+    return results

@@ -78,10 +78,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
             print("heightnav train: --resume continues the stored config; amend it with "
                   "--set only", file=sys.stderr)
             return 2
-        result = train(out=args.resume, overrides=args.set, resume=True,
+        overrides = [*(args.set or []), *([f"device={args.device}"] if args.device else [])]
+        result = train(out=args.resume, overrides=overrides, resume=True,
                        progress=not args.no_progress)
     else:
-        overrides = list(args.set or [])
+        overrides = [*(args.set or []), *([f"device={args.device}"] if args.device else [])]
         if args.policy:
             overrides.append(f"policy={args.policy}")
         if args.scenario:
@@ -126,7 +127,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     results = evaluate(policy, args.scenario, args.episodes, args.seed_offset,
                        num_envs=args.num_envs, progress=not args.no_progress,
-                       on_scenario=partial if args.json else None)
+                       on_scenario=partial if args.json else None, device=args.device)
     if args.checkpoints:
         results["selection"] = scores
     results["partial"] = bool(results.get("interrupted"))
@@ -238,6 +239,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         bench_policy(args.scenario, [int(x) for x in args.batch_sizes.split(",")],
                      names=args.names.split(",") if args.names else None)
         return 0
+    if args.what == "train":
+        from .bench import bench_train
+
+        bench_train(args.config, args.updates)
+        return 0
     from .bench import bench_sim
 
     sizes = [int(x) for x in args.batch_sizes.split(",")]
@@ -298,6 +304,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--set", nargs="*", default=None, metavar="FIELD=VALUE",
                    help="config overrides, e.g. ppo.learning_rate=1e-4 total_steps=1e6")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.add_argument("--device", default=None, choices=["auto", "cpu", "cuda"],
+                   help="networks and update on a GPU or the CPU (default: the config's, "
+                        "auto)")
     t.set_defaults(func=_cmd_train)
 
     e = sub.add_parser("eval", help="evaluate a policy or checkpoint on held-out test seeds")
@@ -318,6 +327,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--json", default=None, help="write metrics + per-episode records")
     e.add_argument("--csv", default=None, help="write per-episode records")
     e.add_argument("--no-progress", action="store_true")
+    e.add_argument("--device", default="cpu", choices=["auto", "cpu", "cuda"],
+                   help="where a network runs (the simulator is on the CPU)")
     e.set_defaults(func=_cmd_eval)
 
     rp = sub.add_parser("report", help="Table II from eval JSONs (Markdown, CSV, LaTeX, PNG)")
@@ -358,8 +369,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", default="learning_curve.png")
     c.set_defaults(func=_cmd_plot_curve)
 
-    b = sub.add_parser("bench", help="benchmarks: simulator, networks, planners")
-    b.add_argument("what", choices=["sim", "policy", "planners"])
+    b = sub.add_parser("bench", help="benchmarks: simulator, networks, planners, trainer")
+    b.add_argument("what", choices=["sim", "policy", "planners", "train"])
+    b.add_argument("--config", default=None,
+                   help="train: training YAML (default: configs/height.yaml's settings)")
+    b.add_argument("--updates", type=int, default=8, help="train: timed PPO updates")
     b.add_argument("--names", default=None, help="policy: comma-separated networks (all)")
     b.add_argument("--scenario", default="train")
     b.add_argument("--batch-sizes", default="1,16,64,256",

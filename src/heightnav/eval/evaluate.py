@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from ..config import TEST_SEED_BASE, load_scenario, scenario_names
 from ..policies import NETWORKS, PLANNERS, make, sensor_overrides
@@ -68,9 +69,13 @@ def check_writable(path: str | Path) -> None:
 
 def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 500,
              seed_offset: int = 0, num_envs: int = 50, progress: bool = True,
-             on_scenario=None) -> dict[str, Any]:
+             on_scenario=None, device: str = "cpu") -> dict[str, Any]:
     """Metrics per scenario plus per-episode records; ``on_scenario(results)`` is called
-    after each finished scenario (e.g. to write partial results)."""
+    after each finished scenario (e.g. to write partial results). ``device`` (cpu, cuda,
+    auto) is where a network runs; planners and the simulator run on the CPU."""
+    from ..rl.hardware import resolve_device
+
+    dev = resolve_device(device)
     if isinstance(scenarios, str):
         scenarios = list(TABLE_SCENARIOS) if scenarios == "all" else [scenarios]
     if episodes < 1:
@@ -86,6 +91,8 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
         if name not in scenario_names() and not Path(name).exists():
             raise FileNotFoundError(f"scenario {name!r}: not shipped and no such file")
         pol, cfg, label = _build(policy, name)
+        if isinstance(pol, torch.nn.Module):
+            pol = pol.to(dev)
         bar = None
         if progress:
             from tqdm import tqdm

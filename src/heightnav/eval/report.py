@@ -7,6 +7,7 @@ import csv
 import io
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -32,11 +33,22 @@ def load_results(paths: list[str | Path]) -> list[dict[str, Any]]:
     for p in paths:
         try:
             data = json.loads(Path(p).read_text())
-        except (OSError, json.JSONDecodeError) as err:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
             raise ValueError(f"{p}: not a heightnav eval JSON ({err})") from None
-        if "scenarios" not in data:
-            raise ValueError(f"{p}: not a heightnav eval JSON (no 'scenarios')")
+        if not isinstance(data, dict) or not isinstance(data.get("scenarios"), dict):
+            raise ValueError(f"{p}: not a heightnav eval JSON (no 'scenarios' mapping)")
+        for scen, metrics in data["scenarios"].items():
+            if not isinstance(metrics, dict):
+                raise ValueError(f"{p}: scenario {scen!r} holds {type(metrics).__name__}, "
+                                 "not a metrics mapping")
+        if not isinstance(data.get("name", ""), str):
+            raise ValueError(f"{p}: 'name' must be a string")
         data.setdefault("name", Path(p).stem)
+        if data.get("partial"):
+            # an eval that stopped early: its rows say so, never pass as complete
+            data["name"] = f"{data['name']} (partial)"
+            print(f"warning: {p} is a partial eval (stopped after "
+                  f"{len(data['scenarios'])} scenario(s))", file=sys.stderr)
         out.append(data)
     return out
 

@@ -269,6 +269,11 @@ class AStarPurePursuit:
             self._paths[b] = (key, pts)
         return self._paths[b][1]
 
+    def cached_path(self, b: int) -> np.ndarray | None:
+        """The path last planned for env b (None before the first), without replanning."""
+        cached = self._paths.get(b)
+        return None if cached is None else cached[1]
+
     def waypoints(self, count: int = 6) -> np.ndarray:
         return np.stack([waypoints(self.path(b), count) for b in range(self.env.num_envs)])
 
@@ -302,9 +307,10 @@ class PlannerInputs:
     waypoints of the episode, (B, 6, 2); ``subgoal``: the pure-pursuit point, (B, 2);
     world coordinates) to the simulator's observation dict.
 
-    Call it on every observation right after ``reset`` / ``step``: it reads the env's
-    current state, so for a just-ended episode (``info["final_obs"]``) it gives the next
-    episode's path.
+    Call it on the observation of ``reset``; after ``step`` call :meth:`after_step`,
+    which also fills ``info["final_obs"]`` of the episodes that just ended from *their*
+    path (the env's state already holds the next episode's: the truncation bootstrap
+    must not value an ending episode with the next one's sub-goal).
     """
 
     def __init__(self, env: Any, keys: tuple[str, ...], lookahead: float = 0.8) -> None:
@@ -323,6 +329,30 @@ class PlannerInputs:
         if "subgoal" in self.keys:
             obs["subgoal"] = self.follower.subgoals().astype(np.float32)
         return obs
+
+    def after_step(self, obs: dict[str, np.ndarray], info: dict[str, Any]
+                   ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """The inputs for a step's observation and for its ``info["final_obs"]``."""
+        if self.follower is None:
+            return obs, info
+        final = info.get("final_obs")
+        ended = np.flatnonzero(info["done"]) if final is not None else np.zeros(0, int)
+        # paths planned for the episodes that just ended, before the new ones replace them
+        ending = {int(b): self.follower.cached_path(int(b)) for b in ended}
+        obs = self(obs)
+        if final is not None:
+            for k in self.keys:
+                final[k] = obs[k].copy()
+            for b, path in ending.items():
+                if path is None:
+                    continue
+                if "waypoints" in self.keys:
+                    final["waypoints"][b] = waypoints(path, 6)
+                if "subgoal" in self.keys:
+                    pos = final["robot"][b, :2].astype(np.float64)
+                    final["subgoal"][b] = pure_pursuit_subgoal(path, pos,
+                                                               self.follower.lookahead)
+        return obs, info
 
     @classmethod
     def for_policy(cls, env: Any, policy: Any) -> PlannerInputs:

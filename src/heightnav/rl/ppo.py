@@ -191,6 +191,7 @@ class Trainer:
         self.next_seed = cfg.seed * TRAIN_SEED_STRIDE + rank * WORKER_SEED_STRIDE
         self.return_std = RunningStd()
         self.wall_time = 0.0
+        self.recent: deque[dict[str, Any]] = deque(maxlen=cfg.stats_window)
         if init is not None:
             self._load_init(init)
         if ckpt is not None:
@@ -204,7 +205,6 @@ class Trainer:
         self.buffer = RolloutBuffer(shapes, cfg.rollout_steps, self.local_envs,
                                     self.net.hidden_size, self.device)
         self.bf16 = self._choose_bf16() if bf16 is None else bf16
-        self.recent: deque[dict[str, Any]] = deque(maxlen=cfg.stats_window)
         self._stop_signal: int | None = None
 
     @staticmethod
@@ -288,7 +288,8 @@ class Trainer:
             start = torch.ones(self.local_envs, dtype=torch.bool, device=self.device)
             ep_return = np.zeros(self.local_envs)
             ep_terms = np.zeros((self.local_envs, len(REWARD_TERMS)))
-            self._ep_terms: deque[np.ndarray] = deque(maxlen=cfg.stats_window)
+            self._ep_terms: deque[np.ndarray] = deque(getattr(self, "_saved_terms", []),
+                                                      maxlen=cfg.stats_window)
             self._disc_return = np.zeros(self.local_envs)
             row: dict[str, Any] = {}
             healthy = True
@@ -415,6 +416,9 @@ class Trainer:
                          "wall_time": self.wall_time,
                          "worker_next_seeds": [w["next_seed"] for w in workers]},
             "reward_norm": [self.return_std.mean, self.return_std.var, self.return_std.count],
+            # the logged rates' window: a resumed run's first rows continue it (not NaN)
+            "recent": {"episodes": [_plain(r) for r in self.recent],
+                       "terms": [[float(x) for x in t] for t in getattr(self, "_ep_terms", [])]},
             "rng": {"torch": torch.get_rng_state(), "generator": workers[0]["generator"],
                     "device": self.device.type,
                     "worker_generators": [w["generator"] for w in workers]},
@@ -459,9 +463,8 @@ class Trainer:
             buf.values[t] = out.value.float()
             state = out.state
             obs, reward, term, trunc, info = self.env.step(actions.cpu().numpy())
-            obs = self.planner_inputs(obs)
-            if "final_obs" in info:
-                info["final_obs"] = self.planner_inputs(info["final_obs"])
+            # final_obs gets the ending episodes' own planner inputs (bootstrap below)
+            obs, info = self.planner_inputs.after_step(obs, info)
             done = term | trunc
             ep_return += reward
             ep_terms += np.stack([info["reward_terms"][n] for n in REWARD_TERMS], axis=1)
@@ -716,6 +719,9 @@ class Trainer:
         self.episodes_done = int(c["episodes_done"])
         self.wall_time = float(c.get("wall_time", 0.0))
         self.return_std.mean, self.return_std.var, self.return_std.count = ckpt["reward_norm"]
+        recent = ckpt.get("recent", {})
+        self.recent.extend(recent.get("episodes", []))
+        self._saved_terms = [np.asarray(t) for t in recent.get("terms", [])]
         torch.set_rng_state(ckpt["rng"]["torch"])
         # a worker the stored run did not have (resumed with more workers) starts its own
         # seed block and keeps its seeded generator
@@ -765,6 +771,19 @@ def _checksum(net: torch.nn.Module) -> float:
     with torch.no_grad():
         return float(sum(p.double().sum() + p.double().square().sum()
                          for p in net.parameters()))
+
+
+def _plain(obj: Any) -> Any:
+    """An episode record in plain Python types (a checkpoint loads with weights_only)."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
 
 
 def _to_cpu(obj: Any) -> Any:

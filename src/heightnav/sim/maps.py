@@ -11,6 +11,7 @@ ORCA polygons use (``(cx, cy, half_w, half_h, angle)`` rows).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -54,34 +55,67 @@ def load_map(path: str | Path) -> OccupancyMap:
     for key in ("image", "resolution", "origin"):
         if key not in meta:
             raise MapError(f"map {str(path)!r}: missing {key!r}")
+    name = f"map {str(path)!r}"
+    if not isinstance(meta, dict):
+        raise MapError(f"{name}: expected a mapping of map_server keys, got "
+                       f"{type(meta).__name__}")
+    for key in ("image", "resolution", "origin"):
+        if key not in meta:
+            raise MapError(f"{name}: missing {key!r}")
     resolution = meta["resolution"]
-    if not isinstance(resolution, (int, float)) or resolution <= 0:
-        raise MapError(f"map {str(path)!r}: resolution={resolution!r} must be > 0")
+    if not _finite_number(resolution) or resolution <= 0:
+        raise MapError(f"{name}: resolution={resolution!r} must be a finite number > 0")
     origin = meta["origin"]
-    if not (isinstance(origin, list) and len(origin) >= 2):
-        raise MapError(f"map {str(path)!r}: origin={origin!r} must be [x, y, yaw]")
+    if not (isinstance(origin, list) and len(origin) in (2, 3)
+            and all(_finite_number(v) for v in origin)):
+        raise MapError(f"{name}: origin={origin!r} must be [x, y, yaw] (finite numbers)")
     if len(origin) > 2 and origin[2]:
-        raise MapError(f"map {str(path)!r}: rotated maps (origin yaw != 0) are not supported")
-    occ_t = float(meta.get("occupied_thresh", 0.65))
+        raise MapError(f"{name}: rotated maps (origin yaw != 0) are not supported")
+    occ_t = meta.get("occupied_thresh", 0.65)
+    free_t = meta.get("free_thresh", 0.196)
+    for key, value in (("occupied_thresh", occ_t), ("free_thresh", free_t)):
+        if not _finite_number(value) or not 0.0 <= value <= 1.0:
+            raise MapError(f"{name}: {key}={value!r} must be a number in [0, 1]")
+    negate = meta.get("negate", 0)
+    if negate not in (0, 1):  # True / False compare equal to 1 / 0
+        raise MapError(f"{name}: negate={negate!r} must be 0 or 1")
     mode = meta.get("mode", "trinary")
     if mode not in ("trinary", "scale", "raw"):
-        raise MapError(f"map {str(path)!r}: mode={mode!r} (trinary, scale or raw)")
+        raise MapError(f"{name}: mode={mode!r} (trinary, scale or raw)")
+    if not isinstance(meta["image"], str) or not meta["image"]:
+        raise MapError(f"{name}: image={meta['image']!r} must be a file name")
     image = path.parent / meta["image"]
-    if not image.exists():
-        raise MapError(f"map {str(path)!r}: image {str(image)!r} does not exist")
-    pixels = np.asarray(imageio.imread(image))
+    if not image.is_file():
+        raise MapError(f"{name}: image {str(image)!r} does not exist")
+    try:
+        pixels = np.asarray(imageio.imread(image))
+    except Exception as err:  # imageio raises many types for a bad file; say it plainly
+        raise MapError(f"{name}: image {str(image)!r} cannot be read (truncated, corrupt "
+                       f"or not an image): {type(err).__name__}: {err}") from None
     if pixels.ndim == 3:
         pixels = pixels[..., :3].mean(axis=2)
+    if pixels.ndim != 2 or pixels.size == 0 or not np.issubdtype(pixels.dtype, np.number):
+        raise MapError(f"{name}: image {str(image)!r} is not a 2D grey or colour image "
+                       f"(shape {pixels.shape})")
     pixels = pixels.astype(np.float64)
     if mode == "raw":
         occupied = pixels >= occ_t * 100
     else:
-        p = pixels / 255.0 if not meta.get("negate", 0) else 1.0 - pixels / 255.0
+        p = pixels / 255.0 if not negate else 1.0 - pixels / 255.0
         occupancy = 1.0 - p  # dark = occupied
         occupied = occupancy > occ_t
+    if occupied.all():
+        raise MapError(f"{name}: every cell is occupied (occupied_thresh={occ_t}, "
+                       f"negate={negate}, mode={mode}): nowhere for a robot to be; check "
+                       "negate and the thresholds")
     # image row 0 is the top of the map; flip so row 0 is the bottom (world y up)
     return OccupancyMap(np.ascontiguousarray(occupied[::-1]), float(resolution),
                         (float(origin[0]), float(origin[1])))
+
+
+def _finite_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and \
+        math.isfinite(value)
 
 
 def clean_occupancy(occupied: np.ndarray, min_cells: int) -> np.ndarray:
