@@ -23,7 +23,9 @@ SMALL_NET = {"human_embed_size": 32, "hh_heads": 2, "head_sizes": [64, 64]}
 
 
 def _tiny_config(**kw):
+    # bf16 off: "auto" would time a bf16 step at every trainer start (~2 s)
     data = {"scenario_overrides": TINY, "num_envs": 32, "rollout_steps": 32, "eval_every": 0,
+            "bf16": "off",
             "stats_window": 100, "policy_kwargs": SMALL_NET, "checkpoint_every": 1000,
             "ppo": {"learning_rate": 1e-3, "epochs": 4, "num_minibatches": 4,
                     "normalize_rewards": True}}
@@ -70,7 +72,7 @@ def test_bad_training_config_names_the_field():
 
 
 def test_ppo_learns_the_tiny_task(tmp_path):
-    torch.set_num_threads(2)
+    torch.set_num_threads(1)  # two threads thrash when the cores are busy
     trainer = Trainer(_tiny_config(total_steps=96 * 1024, seed=1), tmp_path / "run",
                       progress=False)
     trainer.train()
