@@ -72,7 +72,7 @@ def test_bad_training_config_names_the_field():
 
 
 def test_ppo_learns_the_tiny_task(tmp_path):
-    torch.set_num_threads(1)  # two threads thrash when the cores are busy
+    torch.set_num_threads(2)
     trainer = Trainer(_tiny_config(total_steps=96 * 1024, seed=1), tmp_path / "run",
                       progress=False)
     trainer.train()
