@@ -252,6 +252,23 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import run_sweep, status
+
+    target = Path(args.target)
+    if args.status:
+        print(status(target), end="")
+        return 0
+    if target.is_dir():  # heightnav sweep OUT: continue the sweep stored there
+        return run_sweep(None, target, args.max_parallel, args.cpus_per_run, args.backend,
+                         args.address)
+    if args.out is None:
+        print("heightnav sweep: give --out DIR for a new sweep", file=sys.stderr)
+        return 2
+    return run_sweep(target, args.out, args.max_parallel, args.cpus_per_run, args.backend,
+                     args.address)
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     from .config import load_scenario, scenario_names
 
@@ -384,6 +401,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the reference-style (pyrvo + PyBullet) stepping")
     b.add_argument("--reference-steps", type=int, default=300)
     b.set_defaults(func=_cmd_bench)
+
+    sw = sub.add_parser("sweep", help="a grid of training runs: resumable, evaluated, "
+                        "reported")
+    sw.add_argument("target", help="sweep spec YAML (with --out), or a sweep folder")
+    sw.add_argument("--out", default=None, help="folder of the sweep (one run folder per trial)")
+    sw.add_argument("--status", action="store_true", help="print the trials' table and exit")
+    sw.add_argument("--backend", default="local", choices=["local", "ray"])
+    sw.add_argument("--address", default=None, help="ray: address of a running cluster")
+    sw.add_argument("--max-parallel", type=int, default=1, help="trials at once")
+    sw.add_argument("--cpus-per-run", type=int, default=None,
+                    help="cores pinned to each trial (default: the cores / max-parallel)")
+    sw.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("scenarios", help="list shipped scenarios")
     s.add_argument("--show", default=None, help="print one scenario's full YAML")

@@ -1,0 +1,361 @@
+"""``heightnav sweep``: a grid of training runs, resumable, evaluated and reported.
+
+A spec (YAML) names a base training config, a grid and, optionally, the evaluation::
+
+    base: height.yaml              # relative to the spec file (or absolute)
+    grid:
+      policy: [height, homogat]
+      seed: [0, 1, 2]
+      set:                         # any TrainConfig field, a list of values each
+        ppo.learning_rate: [3e-4]
+    eval: {scenarios: all, episodes: 500}
+    retries: 2                     # a crashed trial is resumed this many times
+
+Each trial is an ordinary run folder ``OUT/<trial>/`` (``heightnav train --resume``,
+``eval --checkpoints`` and ``plot-curve`` work on it). The sweep is idempotent: run the
+same command again and finished trials are skipped, unfinished ones resume from their
+last checkpoint. A trial that crashes is resumed from its checkpoint up to ``retries``
+times, then marked failed with its error; the other trials go on. Ctrl-C stops every
+trial with a checkpoint. When every trial has finished, each is evaluated on test seeds
+(disjoint from training) and ``OUT/report/`` gets the table of the whole grid.
+
+The ``local`` backend runs trials as subprocesses, ``--max-parallel`` at a time, each
+pinned to its own ``--cpus-per-run`` cores (its trainer's workers and threads follow
+from the cores it may use, so parallel trials do not fight over cores).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+STATE_FILE = "sweep_trial.json"
+SPEC_COPY = "sweep.yaml"
+
+
+class SweepError(ValueError):
+    """A sweep spec or folder that cannot be used."""
+
+
+@dataclass
+class Trial:
+    name: str
+    overrides: list[str]
+    folder: Path
+    state: dict[str, Any] = field(default_factory=dict)
+
+    def load_state(self) -> dict[str, Any]:
+        path = self.folder / STATE_FILE
+        self.state = json.loads(path.read_text()) if path.exists() else {
+            "state": "pending", "attempts": 0, "error": None}
+        return self.state
+
+    def save_state(self, **changes: Any) -> None:
+        self.state.update(changes)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        tmp = self.folder / f".{STATE_FILE}.tmp"
+        tmp.write_text(json.dumps(self.state, indent=1))
+        os.replace(tmp, self.folder / STATE_FILE)
+
+    def progress(self) -> tuple[int, int]:
+        """(updates done, updates in the schedule) from the trial's last checkpoint."""
+        from .rl.checkpoint import CheckpointError, load_checkpoint
+
+        latest = self.folder / "checkpoints" / "latest.pt"
+        if not latest.exists():
+            return 0, -1
+        try:
+            ckpt = load_checkpoint(latest)
+        except CheckpointError:
+            return 0, -1
+        cfg = ckpt["config"]
+        total = math.ceil(cfg["total_steps"] / (cfg["num_envs"] * cfg["rollout_steps"]))
+        return int(ckpt["counters"]["update"]), total
+
+    def finished(self) -> bool:
+        done, total = self.progress()
+        return total > 0 and done >= total
+
+
+def load_spec(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise SweepError(f"sweep spec {str(path)!r}: no such file")
+    try:
+        spec = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise SweepError(f"sweep spec {str(path)!r}: invalid YAML: {err}") from None
+    if not isinstance(spec, dict):
+        raise SweepError(f"sweep spec {str(path)!r}: expected a mapping")
+    unknown = set(spec) - {"base", "grid", "eval", "retries"}
+    if unknown:
+        raise SweepError(f"sweep spec {str(path)!r}: unknown keys {sorted(unknown)} "
+                         "(base, grid, eval, retries)")
+    base = spec.get("base")
+    if base is not None:
+        base_path = Path(base) if Path(base).is_absolute() else path.parent / base
+        if not base_path.is_file():
+            raise SweepError(f"sweep spec {str(path)!r}: base {base!r} does not exist")
+        spec["base"] = str(base_path.resolve())
+    grid = spec.get("grid") or {}
+    if not isinstance(grid, dict):
+        raise SweepError(f"sweep spec {str(path)!r}: grid must be a mapping")
+    for key, values in [(k, v) for k, v in grid.items() if k != "set"] + \
+            list((grid.get("set") or {}).items()):
+        if not isinstance(values, list) or not values:
+            raise SweepError(f"sweep spec {str(path)!r}: grid {key!r} must be a non-empty "
+                             f"list, got {values!r}")
+    retries = spec.setdefault("retries", 2)
+    if not isinstance(retries, int) or isinstance(retries, bool) or retries < 0:
+        raise SweepError(f"sweep spec {str(path)!r}: retries={retries!r} must be an int >= 0")
+    ev = spec.get("eval")
+    if ev is not None and (not isinstance(ev, dict) or set(ev) - {"scenarios", "episodes"}):
+        raise SweepError(f"sweep spec {str(path)!r}: eval takes scenarios and episodes")
+    return spec
+
+
+def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
+    """The grid's trials in a stable order, each with its ``--set`` overrides; every one is
+    checked against the training schema now (a typo fails before any run starts)."""
+    from .config import load_train_config
+
+    grid = dict(spec.get("grid") or {})
+    extra = dict(grid.pop("set", None) or {})
+    axes = [(k, v) for k, v in grid.items()] + [(k, v) for k, v in extra.items()]
+    out_trials = []
+    for combo in itertools.product(*[values for _, values in axes]) if axes else [()]:
+        pairs = list(zip([k for k, _ in axes], combo, strict=True))
+        overrides = [f"{k}={_yaml_value(v)}" for k, v in pairs]
+        # the name shows the axes that vary (and always the policy and the seed)
+        named = [(k, v) for (k, v), (_, values) in zip(pairs, axes, strict=True)
+                 if len(values) > 1 or k in ("policy", "seed")]
+        name = "-".join(_name_part(k, v) for k, v in named) or "run"
+        try:
+            load_train_config(spec.get("base"), overrides)
+        except Exception as err:  # the config module's own errors name the field
+            raise SweepError(f"trial {name}: {err}") from None
+        out_trials.append(Trial(name, overrides, out / name))
+    names = [t.name for t in out_trials]
+    if len(set(names)) != len(names):
+        raise SweepError("two trials would share a folder name: make the grid values distinct")
+    return out_trials
+
+
+def _yaml_value(v: Any) -> str:
+    return v if isinstance(v, str) else json.dumps(v)
+
+
+def _name_part(key: str, value: Any) -> str:
+    text = str(value).replace("/", "_").replace(" ", "")
+    if key == "policy":
+        return text
+    if key == "seed":
+        return f"seed{text}"
+    return f"{key}={text}"
+
+
+class LocalBackend:
+    """Trials as subprocesses on this machine, each pinned to its own cores."""
+
+    def __init__(self, max_parallel: int, cpus_per_run: int | None) -> None:
+        self.max_parallel = max(1, int(max_parallel))
+        cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+        self.cpus_per_run = cpus_per_run or max(1, len(cores) // self.max_parallel) \
+            if cores else cpus_per_run
+        self.cores = cores
+        self.free_slots = list(range(self.max_parallel))
+
+    def start(self, trial: Trial, cmd: list[str], slot: int) -> subprocess.Popen:
+        cpus = None
+        if self.cores and self.cpus_per_run:
+            first = (slot * self.cpus_per_run) % len(self.cores)
+            cpus = {self.cores[(first + i) % len(self.cores)] for i in range(self.cpus_per_run)}
+
+        def pin() -> None:  # in the child, before exec: its workers inherit the cores
+            if cpus:
+                os.sched_setaffinity(0, cpus)
+
+        log = open(trial.folder / "train.log", "a")
+        log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} {' '.join(cmd)}\n")
+        log.flush()
+        # its own session: a terminal's Ctrl-C reaches the sweep only, which passes it
+        # on exactly once (a trainer takes a second signal as "abort now")
+        return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, preexec_fn=pin,
+                                start_new_session=True)
+
+
+def _train_cmd(spec: dict[str, Any], trial: Trial) -> list[str]:
+    base = [sys.executable, "-m", "heightnav.cli", "train", "--no-progress"]
+    if (trial.folder / "checkpoints" / "latest.pt").exists():
+        return [*base, "--resume", str(trial.folder)]
+    cmd = [*base, "--out", str(trial.folder)]
+    if spec.get("base"):
+        cmd += ["--config", spec["base"]]
+    return [*cmd, "--set", *trial.overrides] if trial.overrides else cmd
+
+
+def _last_lines(path: Path, n: int = 3) -> str:
+    if not path.exists():
+        return ""
+    lines = [ln for ln in path.read_text(errors="replace").splitlines() if ln.strip()]
+    return " | ".join(lines[-n:])
+
+
+def run_sweep(spec_path: str | Path | None, out: str | Path, max_parallel: int = 1,
+              cpus_per_run: int | None = None, backend: str = "local",
+              address: str | None = None, poll_s: float = 0.5) -> int:
+    """Train every unfinished trial, then evaluate and report. Returns the exit code:
+    0 all done, 1 some trial failed, 128 + signal when stopped by a signal."""
+    out = Path(out)
+    spec = _spec_for(spec_path, out)
+    todo = trials(spec, out)
+    if backend == "ray":
+        raise SweepError("--backend ray: not built yet (see the README's sweep section); "
+                         "use --backend local")
+    if backend != "local":
+        raise SweepError(f"--backend {backend!r}: local or ray")
+    runner = LocalBackend(max_parallel, cpus_per_run)
+    stop: list[int] = []
+
+    def handler(signum, frame):
+        if not stop:
+            print(f"\nsignal {signum}: every trial finishes its update and checkpoints")
+            for proc, _t, _s in running:
+                if proc.poll() is None:
+                    proc.send_signal(signum)
+        stop.append(signum)
+
+    running: list[tuple[subprocess.Popen, Trial, int]] = []
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    queue = []
+    for t in todo:
+        t.load_state()
+        if t.finished():
+            if t.state["state"] != "finished":
+                t.save_state(state="finished", error=None)
+            print(f"  {t.name}: finished, skipped")
+        elif t.state["state"] == "failed" and t.state["attempts"] > spec["retries"]:
+            print(f"  {t.name}: failed earlier ({t.state['error']}); delete its "
+                  f"{STATE_FILE} to try again")
+        else:
+            queue.append(t)
+    try:
+        while (queue and not stop) or running:
+            while queue and runner.free_slots and not stop:
+                t = queue.pop(0)
+                slot = runner.free_slots.pop(0)
+                t.folder.mkdir(parents=True, exist_ok=True)
+                t.save_state(state="running", attempts=t.state["attempts"] + 1)
+                print(f"  {t.name}: {'resuming' if t.progress()[0] else 'starting'} "
+                      f"(attempt {t.state['attempts']})", flush=True)
+                running.append((runner.start(t, _train_cmd(spec, t), slot), t, slot))
+            time.sleep(poll_s)
+            for item in list(running):
+                proc, t, slot = item
+                code = proc.poll()
+                if code is None:
+                    continue
+                running.remove(item)
+                runner.free_slots.append(slot)
+                if t.finished():
+                    t.save_state(state="finished", error=None)
+                    print(f"  {t.name}: finished", flush=True)
+                elif stop or code in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+                    t.save_state(state="stopped")
+                elif t.state["attempts"] > spec["retries"]:
+                    why = _last_lines(t.folder / "train.log")
+                    t.save_state(state="failed", error=f"exit {code}: {why}")
+                    print(f"  {t.name}: FAILED (exit {code}), giving up: {why}", flush=True)
+                else:
+                    print(f"  {t.name}: exit {code}, resuming from its checkpoint", flush=True)
+                    t.save_state(state="pending", error=f"exit {code}")
+                    queue.append(t)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    if stop:
+        return 128 + stop[0]
+    failed = [t for t in todo if t.load_state()["state"] == "failed"]
+    finished = [t for t in todo if t.finished()]
+    if spec.get("eval") and len(finished) == len(todo):
+        evaluate_and_report(spec, finished, out)
+    return 1 if failed else 0
+
+
+def _spec_for(spec_path: str | Path | None, out: Path) -> dict[str, Any]:
+    """The spec given (copied into OUT), or the one stored in OUT; a different spec for
+    an existing sweep folder is refused (its trials would mix)."""
+    stored = out / SPEC_COPY
+    if spec_path is None:
+        if not stored.exists():
+            raise SweepError(f"{out}: not a sweep folder (no {SPEC_COPY}); give a spec")
+        return load_spec(stored)
+    spec = load_spec(spec_path)
+    if stored.exists():
+        if load_spec(stored) != spec:
+            raise SweepError(f"{out} holds another sweep ({stored}): use a new --out, or "
+                             "run it with its own spec")
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        stored.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return spec
+
+
+def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> None:
+    """Each trial's final policy on the test seeds (skipped when its eval.json exists),
+    then OUT/report/ for the whole grid."""
+    from .eval.evaluate import evaluate, write_results
+    from .eval.report import report
+
+    ev = spec["eval"]
+    scenarios = ev.get("scenarios", "train")
+    episodes = int(ev.get("episodes", 500))
+    paths = []
+    for t in done:
+        path = t.folder / "eval.json"
+        if not path.exists():
+            print(f"  {t.name}: evaluating ({scenarios}, {episodes} episodes)", flush=True)
+            results = evaluate(str(t.folder / "checkpoints" / "latest.pt"), scenarios,
+                               episodes, progress=False)
+            results["name"] = t.name
+            write_results(results, str(path), None)
+        paths.append(path)
+    print(report(paths, out / "report"), end="")
+
+
+def status(out: str | Path) -> str:
+    """The table of ``heightnav sweep OUT --status``."""
+    import csv
+
+    out = Path(out)
+    spec = _spec_for(None, out)
+    rows = [("trial", "updates", "steps", "fps", "success", "state")]
+    for t in trials(spec, out):
+        t.load_state()
+        done, total = t.progress()
+        steps = fps = succ = "-"
+        prog = t.folder / "progress.csv"
+        if prog.exists():
+            with open(prog, newline="") as f:
+                logged = list(csv.DictReader(f))
+            last = logged[-1] if logged else None
+            if last:
+                steps = last["timesteps"]
+                fps = f"{float(last['fps']):,.0f}"
+                succ = f"{float(last['success_rate']):.2f}"
+        state = "finished" if t.finished() else t.state["state"]
+        rows.append((t.name, f"{done}/{total if total > 0 else '?'}", steps, fps, succ, state))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True))
+                     for r in rows) + "\n"

@@ -1,0 +1,143 @@
+"""heightnav sweep (local backend): a grid trained, evaluated and reported; idempotent;
+a killed trial resumed from its checkpoint; a broken trial failed without stopping others."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+from test_rl import TINY
+
+from heightnav.rl.checkpoint import load_checkpoint
+from heightnav.sweep import status
+
+
+def _base(tmp_path, **kw):
+    data = {"scenario_overrides": TINY, "num_envs": 16, "rollout_steps": 8,
+            "total_steps": 3 * 128, "checkpoint_every": 1, "eval_every": 0, "bf16": "off",
+            "workers": 1, "torch_threads": 1,
+            "ppo": {"num_minibatches": 2, "epochs": 1}}
+    data.update(kw)
+    path = tmp_path / "base.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _spec(tmp_path, grid, **kw):
+    spec = {"base": "base.yaml", "grid": grid, **kw}
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def _sweep(*args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "heightnav.cli", "sweep", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
+
+
+def test_a_grid_is_trained_evaluated_reported_and_a_rerun_does_no_work(tmp_path):
+    _base(tmp_path)
+    spec = _spec(tmp_path, {"policy": ["height", "homogat"], "seed": [0, 1]},
+                 eval={"scenarios": "train", "episodes": 3})
+    out = tmp_path / "sweep"
+    proc = _sweep(str(spec), "--out", str(out), "--max-parallel", "2")
+    log, _ = proc.communicate(timeout=400)
+    assert proc.returncode == 0, log
+    names = ["height-seed0", "height-seed1", "homogat-seed0", "homogat-seed1"]
+    for name in names:
+        ckpt = load_checkpoint(out / name)
+        assert ckpt["counters"]["update"] == 3
+        assert ckpt["config"]["policy"] == name.split("-")[0]
+        assert ckpt["config"]["seed"] == int(name[-1])
+        ev = json.loads((out / name / "eval.json").read_text())
+        assert ev["name"] == name and ev["scenarios"]["train"]["episodes"] == 3
+    table = (out / "report" / "table.md").read_text()
+    assert all(f"| train | {n} |" in table for n in names)
+    assert "finished" in status(out) and status(out).count("3/3") == 4
+    # the same command again: nothing trains, nothing is evaluated again
+    stamps = {n: (out / n / "checkpoints" / "latest.pt").stat().st_mtime_ns for n in names}
+    evals = {n: (out / n / "eval.json").read_text() for n in names}
+    proc = _sweep(str(out))  # the folder alone continues the stored sweep
+    log, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0, log
+    assert log.count("finished, skipped") == 4 and "starting" not in log
+    for n in names:
+        assert (out / n / "checkpoints" / "latest.pt").stat().st_mtime_ns == stamps[n]
+        assert (out / n / "eval.json").read_text() == evals[n]
+
+
+def test_a_killed_trial_resumes_from_its_checkpoint_with_every_row_once(tmp_path):
+    _base(tmp_path, total_steps=40 * 128)
+    spec = _spec(tmp_path, {"seed": [0]})
+    out = tmp_path / "sweep"
+    proc = _sweep(str(spec), "--out", str(out))
+    trial = out / "seed0"
+    deadline = time.monotonic() + 200
+    while True:
+        assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()[0]
+        latest = trial / "checkpoints" / "latest.pt"
+        if latest.exists() and load_checkpoint(latest)["counters"]["update"] >= 3:
+            break
+        time.sleep(0.2)
+    pids = subprocess.run(["pgrep", "-f", "--", f"--out {trial}"], capture_output=True,
+                          text=True).stdout.split()
+    assert pids
+    for pid in pids:
+        os.kill(int(pid), signal.SIGKILL)  # mid-run, rows after the checkpoint are lost
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    assert "resuming from its checkpoint" in log
+    rows = list(csv.DictReader(open(trial / "progress.csv")))
+    assert [int(r["update"]) for r in rows] == list(range(1, 41))  # none lost, none twice
+    state = json.loads((trial / "sweep_trial.json").read_text())
+    assert state["state"] == "finished" and state["attempts"] == 2
+
+
+def test_a_trial_that_keeps_crashing_is_marked_failed_and_the_others_finish(tmp_path):
+    _base(tmp_path, policy_kwargs={"human_embed_size": 64})
+    # 3 heads do not divide 64: that trial's network cannot be built, every attempt
+    spec = _spec(tmp_path, {"set": {"policy_kwargs.hh_heads": [4, 3]}}, retries=1)
+    out = tmp_path / "sweep"
+    proc = _sweep(str(spec), "--out", str(out))
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 1, log
+    bad = json.loads((out / "policy_kwargs.hh_heads=3" / "sweep_trial.json").read_text())
+    assert bad["state"] == "failed" and bad["attempts"] == 2
+    assert "not divisible by heads" in bad["error"]
+    assert load_checkpoint(out / "policy_kwargs.hh_heads=4")["counters"]["update"] == 3
+    table = status(out)
+    assert "failed" in table and "finished" in table
+
+
+def test_a_bad_spec_fails_before_any_run(tmp_path, capsys):
+    from heightnav.cli import main
+
+    _base(tmp_path)
+    spec = _spec(tmp_path, {"seed": [0], "set": {"ppo.no_such_field": [1]}})
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "s")]) == 2
+    assert "no_such_field" in capsys.readouterr().err
+    assert not (tmp_path / "s" / "seed0-ppo.no_such_field=1").exists()
+
+
+def test_ctrl_c_stops_every_trial_with_a_checkpoint(tmp_path):
+    _base(tmp_path, total_steps=10_000 * 128, checkpoint_every=1000)
+    spec = _spec(tmp_path, {"seed": [0, 1]})
+    out = tmp_path / "sweep"
+    proc = _sweep(str(spec), "--out", str(out), "--max-parallel", "2")
+    deadline = time.monotonic() + 200
+    progress = [out / f"seed{s}" / "progress.csv" for s in (0, 1)]
+    while not all(p.exists() and len(p.read_text().splitlines()) > 2 for p in progress):
+        assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()[0]
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    log, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGINT, log
+    for p in progress:
+        rows = list(csv.DictReader(open(p)))
+        assert load_checkpoint(p.parent)["counters"]["update"] == int(rows[-1]["update"])
+        assert json.loads((p.parent / "sweep_trial.json").read_text())["state"] == "stopped"
+    assert "stopped" in status(out)
