@@ -141,3 +141,47 @@ def test_ctrl_c_stops_every_trial_with_a_checkpoint(tmp_path):
         assert load_checkpoint(p.parent)["counters"]["update"] == int(rows[-1]["update"])
         assert json.loads((p.parent / "sweep_trial.json").read_text())["state"] == "stopped"
     assert "stopped" in status(out)
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_the_grid_on_a_real_local_ray_cluster(tmp_path):
+    import pytest
+
+    pytest.importorskip("ray", reason="ray not installed (pip install 'heightnav[ray]')")
+    _base(tmp_path)
+    spec = _spec(tmp_path, {"policy": ["height"], "seed": [0, 1]},
+                 eval={"scenarios": "train", "episodes": 2})
+    out = tmp_path / "sweep"
+    port = _free_port()
+    # a throw-away cluster on the loopback: no auth token to generate and distribute
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "RAY_AUTH_MODE": "disabled"}
+    start = subprocess.run(["ray", "start", "--head", "--node-ip-address", "127.0.0.1",
+                            "--port", str(port), "--num-cpus", "2", "--include-dashboard",
+                            "false", "--disable-usage-stats"], env=env, capture_output=True,
+                           text=True, timeout=120)
+    assert start.returncode == 0, start.stdout + start.stderr
+    try:
+        proc = _sweep(str(spec), "--out", str(out), "--backend", "ray", "--address",
+                      f"127.0.0.1:{port}", "--max-parallel", "2", "--cpus-per-run", "1",
+                      env=env)
+        log, _ = proc.communicate(timeout=400)
+        assert proc.returncode == 0, log
+        for name in ("height-seed0", "height-seed1"):
+            assert load_checkpoint(out / name)["counters"]["update"] == 3
+            cfg = load_checkpoint(out / name)["config"]
+            assert cfg["workers"] == 1  # the trial's 1-CPU budget, not the machine's cores
+            assert "(ray)" in (out / name / "train.log").read_text()
+        assert (out / "report" / "table.md").exists()
+        proc = _sweep(str(out), "--backend", "ray", "--address", f"127.0.0.1:{port}",
+                      env=env)
+        log, _ = proc.communicate(timeout=200)
+        assert proc.returncode == 0 and log.count("finished, skipped") == 2, log
+    finally:
+        subprocess.run(["ray", "stop", "--force"], env=env, capture_output=True, timeout=120)

@@ -21,7 +21,9 @@ trial with a checkpoint. When every trial has finished, each is evaluated on tes
 
 The ``local`` backend runs trials as subprocesses, ``--max-parallel`` at a time, each
 pinned to its own ``--cpus-per-run`` cores (its trainer's workers and threads follow
-from the cores it may use, so parallel trials do not fight over cores).
+from the cores it may use, so parallel trials do not fight over cores). The ``ray``
+backend (``heightnav[ray]``) runs the same subprocesses in Ray actors of ``num_cpus =
+--cpus-per-run`` on a cluster (``--address``) or on a local Ray instance.
 """
 
 from __future__ import annotations
@@ -176,6 +178,9 @@ class LocalBackend:
         self.cores = cores
         self.free_slots = list(range(self.max_parallel))
 
+    def close(self) -> None:
+        pass
+
     def start(self, trial: Trial, cmd: list[str], slot: int) -> subprocess.Popen:
         cpus = None
         if self.cores and self.cpus_per_run:
@@ -193,6 +198,82 @@ class LocalBackend:
         # on exactly once (a trainer takes a second signal as "abort now")
         return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, preexec_fn=pin,
                                 start_new_session=True)
+
+
+class RayBackend:
+    """Trials on a Ray cluster: one actor per trial (``num_cpus`` = ``--cpus-per-run``)
+    runs the same ``heightnav train`` subprocess as the local backend, on whichever node
+    Ray picks; the run folders must be on storage every node sees. Without ``--address``
+    a local Ray instance is started (and stopped at the end)."""
+
+    def __init__(self, max_parallel: int, cpus_per_run: int | None,
+                 address: str | None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise SweepError("--backend ray needs Ray: pip install 'heightnav[ray]'") from None
+        self.ray = ray
+        self.started = not ray.is_initialized()
+        if self.started:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                     configure_logging=False)
+        self.cpus_per_run = max(1, int(cpus_per_run or 1))
+        self.max_parallel = max(1, int(max_parallel))
+        self.free_slots = list(range(self.max_parallel))
+        self.actor_class = ray.remote(num_cpus=self.cpus_per_run, max_concurrency=2)(
+            _TrialProcess)
+
+    def start(self, trial: Trial, cmd: list[str], slot: int) -> _RayHandle:
+        actor = self.actor_class.remote()
+        return _RayHandle(self.ray, actor, actor.run.remote(cmd, str(trial.folder / "train.log"),
+                                                           self.cpus_per_run))
+
+    def close(self) -> None:
+        if self.started and self.ray.is_initialized():
+            self.ray.shutdown()
+
+
+class _TrialProcess:
+    """A Ray actor holding one trial's subprocess (a second method call can signal it)."""
+
+    def __init__(self) -> None:
+        self.proc: subprocess.Popen | None = None
+
+    def run(self, cmd: list[str], log_path: str, cpus: int) -> int:
+        env = {**os.environ, "HEIGHTNAV_CPUS": str(cpus)}  # the trainer's core budget
+        with open(log_path, "a") as log:
+            log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} (ray) {' '.join(cmd)}\n")
+            log.flush()
+            self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                         start_new_session=True)
+            return self.proc.wait()
+
+    def signal(self, signum: int) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(signum)
+
+
+class _RayHandle:
+    """``poll`` / ``send_signal`` of a Popen, for a trial running in a Ray actor."""
+
+    def __init__(self, ray, actor, ref) -> None:
+        self.ray, self.actor, self.ref = ray, actor, ref
+        self.code: int | None = None
+
+    def poll(self) -> int | None:
+        if self.code is None:
+            ready, _ = self.ray.wait([self.ref], timeout=0)
+            if ready:
+                try:
+                    self.code = int(self.ray.get(self.ref))
+                except self.ray.exceptions.RayError as err:  # the node or actor died
+                    self.code = -1
+                    print(f"  ray: trial actor failed: {type(err).__name__}", flush=True)
+                self.ray.kill(self.actor)
+        return self.code
+
+    def send_signal(self, signum: int) -> None:
+        self.actor.signal.remote(signum)
 
 
 def _train_cmd(spec: dict[str, Any], trial: Trial) -> list[str]:
@@ -214,18 +295,25 @@ def _last_lines(path: Path, n: int = 3) -> str:
 
 def run_sweep(spec_path: str | Path | None, out: str | Path, max_parallel: int = 1,
               cpus_per_run: int | None = None, backend: str = "local",
-              address: str | None = None, poll_s: float = 0.5) -> int:
+              address: str | None = None) -> int:
     """Train every unfinished trial, then evaluate and report. Returns the exit code:
     0 all done, 1 some trial failed, 128 + signal when stopped by a signal."""
     out = Path(out)
     spec = _spec_for(spec_path, out)
     todo = trials(spec, out)
     if backend == "ray":
-        raise SweepError("--backend ray: not built yet (see the README's sweep section); "
-                         "use --backend local")
-    if backend != "local":
+        runner: LocalBackend | RayBackend = RayBackend(max_parallel, cpus_per_run, address)
+    elif backend == "local":
+        runner = LocalBackend(max_parallel, cpus_per_run)
+    else:
         raise SweepError(f"--backend {backend!r}: local or ray")
-    runner = LocalBackend(max_parallel, cpus_per_run)
+    try:
+        return _drive(spec, todo, out, runner)
+    finally:
+        runner.close()
+
+
+def _drive(spec: dict[str, Any], todo: list[Trial], out: Path, runner) -> int:
     stop: list[int] = []
 
     def handler(signum, frame):
@@ -260,7 +348,7 @@ def run_sweep(spec_path: str | Path | None, out: str | Path, max_parallel: int =
                 print(f"  {t.name}: {'resuming' if t.progress()[0] else 'starting'} "
                       f"(attempt {t.state['attempts']})", flush=True)
                 running.append((runner.start(t, _train_cmd(spec, t), slot), t, slot))
-            time.sleep(poll_s)
+            time.sleep(0.5)
             for item in list(running):
                 proc, t, slot = item
                 code = proc.poll()

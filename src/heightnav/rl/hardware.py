@@ -50,11 +50,17 @@ def cpu_bf16_units() -> bool | None:
 
 
 def usable_cores() -> int:
-    """CPU cores this process may run on (the affinity mask, not the machine's count)."""
+    """CPU cores this process may run on: the affinity mask (not the machine's count),
+    capped by ``HEIGHTNAV_CPUS`` when set (a scheduler's budget, e.g. a Ray trial's
+    num_cpus, which does not pin cores)."""
     try:
-        return len(os.sched_getaffinity(0))
+        cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
-        return os.cpu_count() or 1
+        cores = os.cpu_count() or 1
+    budget = os.environ.get("HEIGHTNAV_CPUS", "").strip()
+    if budget.isdigit() and int(budget) >= 1:
+        cores = min(cores, int(budget))
+    return cores
 
 
 def measure_bf16_gain(step, repeats: int = 3) -> float:
