@@ -66,11 +66,11 @@ def masked_softmax(scores: Tensor, mask: Tensor) -> Tensor:
     reach the output, whatever they hold (as long as they are finite).
     """
     filled = scores.masked_fill(~mask, -1e9)
-    if filled.device.type == "cpu" and filled.dim() > 1 and filled.numel() >= 32768:
+    if filled.device.type == "cpu" and filled.dim() > 1:
         # On CPU a softmax along a short last axis (the ~11 humans) runs one row at a
         # time; along the leading axis of a contiguous copy it vectorizes across all
-        # rows: 3.6x faster forward + backward at PPO minibatch sizes. Same function;
-        # small batches (a robot's batch of one) skip the copy.
+        # rows: 3.6x faster forward + backward at PPO minibatch sizes. Same function.
+        # (No branch on the batch size: the ONNX export keeps the batch dynamic.)
         keys_first = filled.movedim(-1, 0).contiguous()
         weights = torch.softmax(keys_first, dim=0).movedim(0, -1)
     else:
