@@ -150,3 +150,40 @@ def test_checkpoint_selection_and_failure_rendering(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "selected" in text and "update_000000" in text
     assert 1 <= len(list(fails.glob("*.gif"))) <= 2  # 30-step episodes mostly time out
+
+
+def test_exact_mcnemar_gives_the_textbook_values():
+    from heightnav.eval.report import mcnemar_exact
+
+    # b ~ Binomial(b + c, 1/2) under no difference; two-sided = 2 x the smaller tail
+    assert mcnemar_exact(10, 0) == pytest.approx(2 / 2**10)
+    assert mcnemar_exact(0, 10) == pytest.approx(2 / 2**10)
+    assert mcnemar_exact(7, 2) == pytest.approx(2 * (1 + 9 + 36) / 2**9)  # 0.1797
+    assert mcnemar_exact(5, 5) == 1.0 and mcnemar_exact(0, 0) == 1.0
+
+
+def test_paired_report_and_seed_spread_on_a_constructed_example(tmp_path):
+    from heightnav.eval.report import paired_success, report
+
+    def records(successes):
+        return [{"seed": 100 + i, "success": s} for i, s in enumerate(successes)]
+
+    # 20 shared episodes: both succeed on 8, only A on 10, only B on 0, neither on 2
+    a = [True] * 8 + [True] * 10 + [False] * 2
+    b = [True] * 8 + [False] * 10 + [False] * 2
+    t = paired_success(records(a), records(b))
+    assert (t["pairs"], t["only_first"], t["only_second"]) == (20, 10, 0)
+    assert t["difference"] == pytest.approx(0.5) and t["p_value"] == pytest.approx(2 / 1024)
+    paths = []
+    for name, succ, rate in (("height-seed0", a, 0.9), ("height-seed1", a, 0.7),
+                             ("dsrnn-seed0", b, 0.4)):
+        m = {"episodes": 20, "success_rate": rate, "collision_rate": 0.1,
+             "timeout_rate": 0.0, "records": records(succ)}
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps({"name": name, "scenarios": {"train": m}}))
+        paths.append(path)
+    md = report(paths, paired_against="height-seed0")
+    assert "| train | height | 2 | 0.800 | 0.141 |" in md  # sd of 0.9, 0.7 = 0.1414
+    assert "| train | dsrnn-seed0 | 20 | 10 | 0 | +0.500 | 0.00195 * |" in md
+    assert "| train | height-seed1 | 20 | 0 | 0 | +0.000 | 1 |" in md
+    assert main(["report", *map(str, paths), "--paired-against", "nobody"]) == 2

@@ -142,7 +142,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from .eval.report import report
 
-    print(report(args.results, args.out), end="")
+    print(report(args.results, args.out, args.paired_against), end="")
     return 0
 
 
@@ -351,6 +351,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="Table II from eval JSONs (Markdown, CSV, LaTeX, PNG)")
     rp.add_argument("results", nargs="+", help="JSON files written by heightnav eval --json")
     rp.add_argument("--out", default=None, help="folder for table.md/.csv/.tex and rates.png")
+    rp.add_argument("--paired-against", default=None, metavar="NAME",
+                    help="exact McNemar test of NAME's success against every other "
+                         "method on the same episodes")
     rp.set_defaults(func=_cmd_report)
 
     x = sub.add_parser("export", help="ONNX / TorchScript graph, weights-only checkpoint, "

@@ -162,9 +162,91 @@ def plot_bars(rows: list[dict[str, Any]], out: str | Path) -> Path:
     return save_figure(fig, out)
 
 
-def report(paths: list[str | Path], out_dir: str | Path | None = None) -> str:
-    rows = table_rows(load_results(paths))
+def mcnemar_exact(b: int, c: int) -> float:
+    """Two-sided exact McNemar p-value for paired binary outcomes: ``b`` pairs where only
+    the first method succeeded, ``c`` where only the second did. Under "no difference"
+    b ~ Binomial(b + c, 1/2); p = min(1, 2 P(X <= min(b, c)))."""
+    n = b + c
+    if n == 0:
+        return 1.0
+    k = min(b, c)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0**n
+    return min(1.0, 2.0 * tail)
+
+
+def paired_success(records_a: list[dict], records_b: list[dict]) -> dict[str, Any]:
+    """Success of two methods on the same episodes (matched by seed)."""
+    a = {r["seed"]: bool(r["success"]) for r in records_a}
+    b = {r["seed"]: bool(r["success"]) for r in records_b}
+    common = sorted(set(a) & set(b))
+    only_a = sum(a[s] and not b[s] for s in common)
+    only_b = sum(b[s] and not a[s] for s in common)
+    return {"pairs": len(common), "only_first": only_a, "only_second": only_b,
+            "difference": (only_a - only_b) / len(common) if common else float("nan"),
+            "p_value": mcnemar_exact(only_a, only_b)}
+
+
+def paired_table(results: list[dict[str, Any]], against: str, alpha: float = 0.05) -> str:
+    """``against`` vs every other method on each scenario's shared episodes: exact
+    McNemar test on success, '*' where p < alpha."""
+    ref = next((r for r in results if r["name"] == against), None)
+    if ref is None:
+        raise ValueError(f"--paired-against {against!r}: no result of that name "
+                         f"({', '.join(r['name'] for r in results)})")
+    lines = [f"| Scenario | {against} vs | episodes | only {against} | only other | "
+             "success diff | p (McNemar) |", "|---|---|---|---|---|---|---|"]
+    for scen, mine in ref["scenarios"].items():
+        for other in results:
+            theirs = other["scenarios"].get(scen)
+            if other is ref or theirs is None or "records" not in mine \
+                    or "records" not in theirs:
+                continue
+            t = paired_success(mine["records"], theirs["records"])
+            mark = " *" if t["p_value"] < alpha else ""
+            lines.append(f"| {scen} | {method_label(other['name'])} | {t['pairs']} | "
+                         f"{t['only_first']} | {t['only_second']} | {t['difference']:+.3f} | "
+                         f"{t['p_value']:.3g}{mark} |")
+    return "\n".join(lines) + f"\n\n\\* p < {alpha}: the success rates differ on the same " \
+        "episodes.\n"
+
+
+def seed_table(results: list[dict[str, Any]]) -> str:
+    """Methods run with several seeds (names ``<method>-seed<k>``, as sweeps name them):
+    mean and sample standard deviation of the success rate across the seeds."""
+    import re
+
+    groups: dict[tuple[str, str], list[float]] = {}
+    for r in results:
+        m = re.fullmatch(r"(.+)-seed\d+(.*)", r["name"])
+        if not m:
+            continue
+        for scen, metrics in r["scenarios"].items():
+            if _finite(metrics.get("success_rate")):
+                groups.setdefault((m.group(1) + m.group(2), scen), []).append(
+                    metrics["success_rate"])
+    if not groups:
+        return ""
+    lines = ["| Scenario | Method | seeds | success mean | sd |", "|---|---|---|---|---|"]
+    for (method, scen), vals in sorted(groups.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+        mean = sum(vals) / len(vals)
+        sd = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1)) \
+            if len(vals) > 1 else float("nan")
+        sd_text = f"{sd:.3f}" if _finite(sd) else "-"
+        lines.append(f"| {scen} | {method} | {len(vals)} | {mean:.3f} | {sd_text} |")
+    return "\n".join(lines) + "\n"
+
+
+def report(paths: list[str | Path], out_dir: str | Path | None = None,
+           paired_against: str | None = None) -> str:
+    results = load_results(paths)
+    rows = table_rows(results)
     md = to_markdown(rows)
+    seeds = seed_table(results)
+    if seeds:
+        md += "\nAcross seeds:\n\n" + seeds
+    if paired_against:
+        md += "\nPaired comparison (same test episodes):\n\n" + \
+            paired_table(results, paired_against)
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
