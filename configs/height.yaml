@@ -15,8 +15,8 @@ num_envs: 256
 rollout_steps: 16
 # speed settings, chosen on the machine at hand (see the README's speed section): the
 # update under bf16 where a timed step says it is faster (AMX CPUs, GPUs), one trainer
-# process per core (data-parallel), the GPU when there is one. Results are reproducible
-# bit for bit on one machine; across machines pin them (e.g. bf16: off, workers: 2).
+# process per core (data-parallel), the GPU when there is one. "auto" settles by timing
+# (kept on --resume): for bit-identical reruns pin them (e.g. bf16: off, workers: 2).
 # The shipped model was trained before these existed (single process, fp32).
 bf16: auto
 workers: 0

@@ -219,3 +219,20 @@ def test_training_on_cuda_runs_updates_and_its_checkpoint_loads_on_cpu(tmp_path)
     assert not next(net.parameters()).is_cuda
     ev = trainer.evaluate(4)
     assert ev["episodes"] == 4
+
+
+def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path):
+    out = tmp_path / "run"
+    cfg = _tiny_config(total_steps=4 * 128, rollout_steps=8, num_envs=16, bf16="on",
+                       ppo={"num_minibatches": 2, "epochs": 1})
+    Trainer(cfg, out, progress=False).train(max_updates=2)
+    ckpt = load_checkpoint(out)
+    assert ckpt["runtime"] == {"bf16": True, "device": "cpu"}
+    # stored as "auto" (as configs/height.yaml has it): resume takes the settled choice
+    # without timing anything, whatever a timing would say today
+    import torch as _torch
+
+    ckpt["config"]["bf16"] = "auto"
+    _torch.save(ckpt, out / "checkpoints" / "latest.pt")
+    resumed = Trainer(cfg, out, resume=True, progress=False)
+    assert resumed.cfg.bf16 == "auto" and resumed.bf16 is True

@@ -204,6 +204,9 @@ class Trainer:
         shapes.update({k: v for k, v in PLANNER_SHAPES.items() if k in keys})
         self.buffer = RolloutBuffer(shapes, cfg.rollout_steps, self.local_envs,
                                     self.net.hidden_size, self.device)
+        if bf16 is None and ckpt is not None and cfg.bf16 == "auto" and \
+                ckpt.get("runtime", {}).get("device") == self.device.type:
+            bf16 = bool(ckpt["runtime"]["bf16"])  # a resumed run keeps its precision
         self.bf16 = self._choose_bf16() if bf16 is None else bf16
         self._stop_signal: int | None = None
 
@@ -419,6 +422,8 @@ class Trainer:
             # the logged rates' window: a resumed run's first rows continue it (not NaN)
             "recent": {"episodes": [_plain(r) for r in self.recent],
                        "terms": [[float(x) for x in t] for t in getattr(self, "_ep_terms", [])]},
+            # what "auto" settled on: --resume keeps it (timing could decide otherwise)
+            "runtime": {"bf16": self.bf16, "device": self.device.type},
             "rng": {"torch": torch.get_rng_state(), "generator": workers[0]["generator"],
                     "device": self.device.type,
                     "worker_generators": [w["generator"] for w in workers]},
