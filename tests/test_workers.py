@@ -221,7 +221,7 @@ def test_training_on_cuda_runs_updates_and_its_checkpoint_loads_on_cpu(tmp_path)
     assert ev["episodes"] == 4
 
 
-def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path):
+def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path, monkeypatch):
     out = tmp_path / "run"
     cfg = _tiny_config(total_steps=4 * 128, rollout_steps=8, num_envs=16, bf16="on",
                        ppo={"num_minibatches": 2, "epochs": 1})
@@ -234,5 +234,7 @@ def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path):
 
     ckpt["config"]["bf16"] = "auto"
     _torch.save(ckpt, out / "checkpoints" / "latest.pt")
+    monkeypatch.setattr(Trainer, "_choose_bf16",
+                        lambda self: pytest.fail("a resumed run timed bf16 again"))
     resumed = Trainer(cfg, out, resume=True, progress=False)
     assert resumed.cfg.bf16 == "auto" and resumed.bf16 is True

@@ -173,8 +173,9 @@ class LocalBackend:
     def __init__(self, max_parallel: int, cpus_per_run: int | None) -> None:
         self.max_parallel = max(1, int(max_parallel))
         cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
-        self.cpus_per_run = cpus_per_run or max(1, len(cores) // self.max_parallel) \
-            if cores else cpus_per_run
+        if cpus_per_run is None and cores:
+            cpus_per_run = max(1, len(cores) // self.max_parallel)
+        self.cpus_per_run = cpus_per_run  # None without affinity support: no pinning
         self.cores = cores
         self.free_slots = list(range(self.max_parallel))
 

@@ -13,8 +13,6 @@ from pathlib import Path
 
 import torch
 
-DEVICES = ("auto", "cpu", "cuda")
-
 
 def resolve_device(spec: str) -> torch.device:
     """``auto`` -> cuda when a GPU is usable, else cpu; ``cuda`` without a GPU is an

@@ -160,9 +160,6 @@ class Trainer:
         if world > 1 and self.device.type != "cpu":
             raise ValueError(f"workers={world}: data-parallel workers are for CPU training; "
                              f"on {self.device} use workers=1")
-        if cfg.num_envs % (world * cfg.ppo.num_minibatches):
-            raise ValueError(f"workers={world} x ppo.num_minibatches="
-                             f"{cfg.ppo.num_minibatches} must divide num_envs={cfg.num_envs}")
         # the resolved count is part of the run (its config.yaml and checkpoints)
         cfg = dataclasses.replace(cfg, workers=world)
         self.cfg = cfg
@@ -517,9 +514,11 @@ class Trainer:
         variance."""
         buf = self.buffer
         y, v = buf.returns.flatten().cpu(), buf.values.flatten().cpu()
-        mine = (finished, self._stop_signal, self._return_moments,
-                [_moments(y), _moments(y - v)])
-        shared = self.group.gather(mine) if self.world > 1 else [mine]
+        if self.world > 1:
+            shared = self.group.gather((finished, self._stop_signal, self._return_moments,
+                                        [_moments(y), _moments(y - v)]))
+        else:
+            shared = [(finished, self._stop_signal, [], [])]
         for eps, stop, _, _ in shared:
             if self.rank == 0:
                 for rec, terms in eps:

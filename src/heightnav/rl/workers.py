@@ -47,10 +47,6 @@ class Group:
     def __init__(self, rank: int = 0, world: int = 1) -> None:
         self.rank, self.world = rank, world
 
-    @property
-    def parallel(self) -> bool:
-        return self.world > 1
-
     def sum_(self, tensor: torch.Tensor) -> torch.Tensor:
         """In-place sum over the ranks (CPU tensors)."""
         if self.world > 1:
