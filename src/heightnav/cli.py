@@ -70,6 +70,44 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .viz import viewer
+
+    episodes = []
+    for source in args.sources:
+        path = Path(source)
+        if path.is_dir():
+            ckpt = viewer.run_checkpoint(path)
+            own = path / "scenario.yaml"  # the run's resolved training scenario
+            scenario = args.scenario or (str(own) if own.exists() else "train")
+            print(f"{source}: {ckpt.name} on {Path(scenario).stem}")
+            episodes += viewer.record(str(ckpt), scenario, viewer.parse_seeds(args.seeds),
+                                      label=f"{path.name}:{ckpt.stem}", progress=True)
+        elif path.is_file():
+            print(f"{source}: replaying its {args.outcome} episodes (at most {args.limit} "
+                  "per scenario)")
+            episodes += viewer.from_results(path, args.outcome, args.limit, progress=True)
+        else:
+            print(f"heightnav view: {source}: no such results file or run folder",
+                  file=sys.stderr)
+            return 2
+    if args.policy:
+        for spec in args.policy.split(","):
+            episodes += viewer.record(spec, args.scenario or "train",
+                                      viewer.parse_seeds(args.seeds), args.set, progress=True)
+    if not args.sources and not args.policy:
+        print("heightnav view: give a results JSON, a run folder or --policy",
+              file=sys.stderr)
+        return 2
+    if args.outcome != "all":
+        keep = viewer.OUTCOME_FILTERS[args.outcome]
+        episodes = [ep for ep in episodes if keep(ep["outcome"])]
+    out = viewer.write_page(episodes, args.out, args.title)
+    size = out.stat().st_size / 1e6
+    print(f"{len(episodes)} episodes -> {out} ({size:.1f} MB); open it in a browser")
+    return 0
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from .rl.ppo import train
 
@@ -135,7 +173,9 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     print(format_summary(results))
     if args.save_failures:
         paths = save_failures(results, args.save_failures, args.max_failures)
-        print(f"{len(paths)} failed episodes rendered to {args.save_failures}")
+        gifs = [p for p in paths if p.suffix == ".gif"]
+        print(f"{len(gifs)} failed episodes rendered to {args.save_failures}"
+              + (f" (GIFs, and all in {args.save_failures}/failures.html)" if gifs else ""))
     return 0
 
 
@@ -309,6 +349,28 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scenario overrides, e.g. humans.count_max=12")
     r.set_defaults(func=_cmd_render)
 
+    v = sub.add_parser("view", help="recorded episodes in one self-contained HTML page "
+                       "(scrub steps, rays, attention, side by side)")
+    v.add_argument("sources", nargs="*", metavar="RESULTS.json|RUN_DIR",
+                   help="an eval results JSON (its episodes replayed by seed) or a "
+                        "training run folder (its latest checkpoint)")
+    v.add_argument("--policy", default=None,
+                   help="registered name or checkpoint; several, comma-separated")
+    v.add_argument("--scenario", default=None, help="with --policy or a run folder "
+                   "(default: train, or the run's own scenario)")
+    v.add_argument("--seeds", default="0-9", help="with --policy or a run folder: "
+                   "e.g. 0-9 or 3,7,12")
+    v.add_argument("--outcome", default="all",
+                   choices=["all", "success", "failure", "collision", "timeout"],
+                   help="keep only these episodes")
+    v.add_argument("--limit", type=int, default=50,
+                   help="with a results JSON: at most this many episodes per scenario")
+    v.add_argument("--set", nargs="*", default=None, metavar="SECTION.FIELD=VALUE",
+                   help="scenario overrides (with --policy)")
+    v.add_argument("--title", default="heightnav episodes")
+    v.add_argument("--out", default="episodes.html")
+    v.set_defaults(func=_cmd_view)
+
     t = sub.add_parser("train", help="train a network with recurrent PPO")
     t.add_argument("--config", default=None, help="training YAML, e.g. configs/height.yaml")
     t.add_argument("--policy", default=None, help="registered network (default: the config's)")
@@ -334,7 +396,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--select", default="success", choices=["success", "return"])
     e.add_argument("--select-episodes", type=int, default=200)
     e.add_argument("--save-failures", default=None, metavar="DIR",
-                   help="render failed episodes (GIF) into DIR")
+                   help="render failed episodes into DIR: a GIF each and one viewer page "
+                        "(failures.html)")
     e.add_argument("--max-failures", type=int, default=20, help="per scenario")
     e.add_argument("--scenario", default="train", help="scenario name, YAML path, or 'all'")
     e.add_argument("--episodes", type=int, default=500)

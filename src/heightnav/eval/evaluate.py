@@ -152,25 +152,34 @@ def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success
 
 
 def save_failures(results: dict[str, Any], out_dir: str | Path, limit: int = 20) -> list[Path]:
-    """Render the failed episodes (collision / timeout) of an evaluation as GIFs."""
+    """Render the failed episodes (collision / timeout) of an evaluation as GIFs, and
+    all of them in one viewer page (``failures.html``, :mod:`heightnav.viz.viewer`)."""
+    from ..sim.env import BatchedNavEnv
+    from ..viz.recording import EpisodeRecorder
     from ..viz.render import record_episode, save_frames
+    from ..viz.viewer import write_page
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
+    recorded = []
     for name, summary in results["scenarios"].items():
         failed = [r for r in summary["records"] if r["outcome"] != "success"][:limit]
+        stem = Path(name).stem  # a scenario given as a YAML path
         for rec in failed:
-            pol, cfg, _ = _build(results["policy"], name)
-            from ..sim.env import BatchedNavEnv
-
+            pol, cfg, label = _build(results["policy"], name)
             env = BatchedNavEnv(cfg, 1, autoreset=False)
-            frames, replay = record_episode(env, pol, rec["seed"], title=rec["outcome"])
+            recorder = EpisodeRecorder()
+            frames, replay = record_episode(env, pol, rec["seed"], title=rec["outcome"],
+                                            recorder=recorder)
             if replay.get("outcome") != rec["outcome"]:
                 print(f"warning: seed {rec['seed']} replayed as {replay.get('outcome')}, "
                       f"evaluated as {rec['outcome']}")
-            stem = Path(name).stem  # a scenario given as a YAML path
+            recorded.append(recorder.episode(label, stem, rec["seed"], replay))
             written.append(save_frames(frames, out / f"{stem}_{rec['seed']}_{rec['outcome']}.gif"))
+    if recorded:
+        written.append(write_page(recorded, out / "failures.html",
+                                  f"failures of {results['policy']}"))
     return written
 
 

@@ -31,15 +31,18 @@ class NetworkDriver:
         self.state = net.initial_state(num_envs, self.device)
         self.deterministic = deterministic
         self.bf16 = bf16
+        self.last_value = np.zeros(num_envs, np.float32)
+        """The value estimates of the last call's observations (for viewers)."""
 
     def __call__(self, obs: dict[str, np.ndarray], episode_start: np.ndarray) -> np.ndarray:
         from ..policies.base import obs_to_tensors
 
         o = obs_to_tensors(obs, self.net.obs_keys, self.device)
         with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-            actions, _, _, self.state = self.net.act(
+            actions, _, values, self.state = self.net.act(
                 o, self.state, torch.as_tensor(episode_start, device=self.device),
                 self.deterministic)
+        self.last_value = values.float().reshape(-1).cpu().numpy()
         return actions.cpu().numpy()
 
 

@@ -162,50 +162,35 @@ def render_frame(env, index: int = 0) -> np.ndarray:
 
 
 def record_episode(env, policy: Any, seed: int, max_steps: int | None = None,
-                   title: str = "") -> tuple[list[np.ndarray], dict[str, Any]]:
+                   title: str = "", recorder: Any = None
+                   ) -> tuple[list[np.ndarray], dict[str, Any]]:
     """Run one episode of ``seed`` in a batch-of-one env and return (frames, record).
 
     ``policy`` is a planner ``policy(obs) -> actions`` on batched arrays, or a network
     (greedy actions); an attention network's weights are drawn on each frame (frame k
-    shows state k and the weights the policy computed from observation k).
+    shows state k and the weights the policy computed from observation k). The episode
+    is stepped by :func:`heightnav.viz.recording.play_episode`, as recordings are; a
+    ``recorder`` (:class:`~heightnav.viz.recording.EpisodeRecorder`) records the same run.
     """
-    if env.num_envs != 1:
-        raise ValueError("record_episode needs a BatchedNavEnv with num_envs=1")
-    env.autoreset = False
-    obs, _ = env.reset(seeds=[seed])
-    driver = None
-    if hasattr(policy, "obs_keys") and hasattr(policy, "initial_state"):
-        from ..eval.runner import NetworkDriver
-        from ..policies.astar import PlannerInputs
+    from .recording import play_episode
 
-        driver = NetworkDriver(policy, 1, deterministic=True)
-        extra = PlannerInputs.for_policy(env, policy)
-        obs = extra(obs)
-    elif hasattr(policy, "bind"):
-        policy.bind(env)
     renderer = FrameRenderer(env, 0)
     frames: list[np.ndarray] = []
-    record: dict[str, Any] = {}
-    limit = max_steps or env.cfg.world.max_steps
-    start = np.ones(1, np.bool_)
+
+    def draw(view) -> None:
+        if recorder is not None:
+            recorder(view)
+        obs = view.obs
+        if view.action is None:  # the state after the last step
+            frames.append(renderer.draw(obs["point_cloud"][0], title))
+        else:
+            frames.append(renderer.draw(obs["point_cloud"][0], title, view.attention,
+                                        obs.get("humans", [None])[0],
+                                        obs.get("human_mask", [None])[0]))
+
     try:
-        for _ in range(limit):
-            if driver is not None:
-                actions = driver(obs, start)
-                att = {k: v[0].float().numpy() for k, v in policy.last_attention.items()
-                       if k in ("rh", "hh")}
-            else:
-                actions, att = policy(obs), None
-            frames.append(renderer.draw(obs["point_cloud"][0], title, att,
-                                        obs["humans"][0], obs["human_mask"][0]))
-            obs, _, _, _, info = env.step(actions)
-            if driver is not None:
-                obs = extra(obs)
-            start[:] = False
-            if info["episodes"]:
-                record = info["episodes"][0]
-                break
-        frames.append(renderer.draw(obs["point_cloud"][0], title))
+        record = play_episode(env, policy, seed, max_steps, on_step=draw,
+                              on_reward=recorder.reward if recorder is not None else None)
     finally:
         renderer.close()
     return frames, record
