@@ -143,3 +143,33 @@ def test_the_controller_executes_what_the_simulator_does(tmp_path):
     assert ideal.executed(0.5, 1.0) == (0.5, 1.0)
     # the in-process deploy loop still runs a whole episode on the faithful world
     assert run_in_process(str(_checkpoint(tmp_path)), "train", 0)["steps"] > 0
+
+
+def test_action_integrator_matches_the_simulator_commands():
+    """The deploy ActionIntegrator turns actions into the same commanded (v, w) as the
+    simulator (state v, w after each step), saturation at both limits included."""
+    from heightnav.config import load_scenario
+    from heightnav.deploy.controller import ActionIntegrator
+    from heightnav.sim.env import BatchedNavEnv
+
+    cfg = load_scenario("train")
+    rng = np.random.default_rng(0)
+    compared, limits = 0, set()
+    seed = 0
+    while compared < 400:
+        env = BatchedNavEnv(cfg, 1, autoreset=False)
+        env.reset(seeds=[seed])
+        integ = ActionIntegrator(cfg)
+        # long runs of one action reach the limits; the rest is random
+        actions = np.concatenate([np.full(15, rng.integers(0, 9)), rng.integers(0, 9, 60)])
+        for a in actions:
+            _, _, term, trunc, _ = env.step(np.array([a]))
+            v, w = integ.apply(int(a))
+            assert (v, w) == pytest.approx((env.state.v[0], env.state.w[0]), abs=1e-12)
+            limits |= {round(abs(v), 6) == cfg.robot.max_speed,
+                       round(abs(w), 6) == cfg.robot.max_rotation}
+            compared += 1
+            if term[0] or trunc[0]:
+                break
+        seed += 1
+    assert True in limits  # saturation was exercised

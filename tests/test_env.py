@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from heightnav.sim.env import BatchedNavEnv
-from heightnav.sim.geometry import cast_ray, obstacle_distance, wall_distance
+from heightnav.sim.geometry import obstacle_distance, wall_distance
 from heightnav.sim.state import FALLBACK_NAMES
 
 
@@ -65,51 +65,126 @@ def test_human_set_is_sorted_masked_and_padding_is_zero():
             assert k == env.detected[b].sum() <= env.state.active[b, :-1].sum()
 
 
-def test_detection_respects_fov_and_range():
-    env = BatchedNavEnv("more_crowded", num_envs=16,
-                        overrides={"sensors.detection_fov": 120.0,
-                                   "sensors.detection_range_min": 1.0,
-                                   "sensors.detection_range_max": 5.0})
-    obs, _ = env.reset(seed=3)
-    theta = obs["robot"][:, 4]
-    rel = obs["humans"][..., :2]
-    d = np.linalg.norm(rel, axis=-1)
-    ang = np.arctan2(rel[..., 1], rel[..., 0]) - theta[:, None]
-    ang = np.abs(np.arctan2(np.sin(ang), np.cos(ang)))
-    m = obs["human_mask"]
-    assert m.any()
-    assert np.all(d[m] >= 1.0 - 1e-5) and np.all(d[m] <= 5.0 + 1e-5)
-    assert np.all(ang[m] <= math.radians(60) + 1e-5)
+def _robot_free(s, b, H, hr):
+    """The robot is clear of obstacles, walls and humans (ray origins are well defined)."""
+    from heightnav.sim.geometry import obstacle_distance, wall_distance
+
+    r = s.pos[b, H]
+    near = np.linalg.norm(s.pos[b, :H][s.active[b, :H]] - r, axis=1)
+    return (obstacle_distance(r[0], r[1], s.rects[b], s.n_rects[b]) > 1e-3
+            and wall_distance(r[0], r[1], float(np.max(np.abs(s.verts[b])))) > -1
+            and (near > hr + 1e-3).all())
 
 
-def test_occluded_humans_are_not_detected():
-    env = BatchedNavEnv("train", num_envs=64)
-    obs, _ = env.reset(seed=0)
-    s = env.state
-    H = env.max_humans
-    checked = 0
-    for b in range(64):
-        r = s.pos[b, H]
-        for i in range(H):
-            if not s.active[b, i]:
+DETECTION_CASES = {
+    # the paper's sensor: 180 rays, 360 degrees, occlusion by the first scan-ray hit
+    "default": {},
+    # a narrow field of view with a range window (its bearing must wrap at +-pi)
+    "fov_range": {"sensors.detection_fov": 120.0, "sensors.detection_range_min": 1.0,
+                  "sensors.detection_range_max": 5.0},
+    # a coarse scan with the centre-ray rule: humans between rays must still be seen
+    "coarse_center_ray": {"sensors.num_rays": 12, "sensors.detection_center_ray": True},
+    "no_occlusion": {"sensors.occlusion": False, "sensors.detection_fov": 200.0},
+}
+
+
+@pytest.mark.parametrize("case", DETECTION_CASES)
+def test_observation_matches_an_independent_numpy_computation(case):
+    """Point cloud and detection set against tests/numpy_reference.py (written from the
+    rules, not from the kernels), both ways: what is detected is allowed, and what is
+    allowed is detected; the human rows are the detected ones, nearest first."""
+    import numpy_reference as ref
+
+    env = BatchedNavEnv("more_crowded", num_envs=24, overrides=DETECTION_CASES[case])
+    obs, _ = env.reset(seed=7)
+    sc, s = env.cfg.sensors, env.state
+    H, hr, half = env.max_humans, env.cfg.humans.radius, env.cfg.world.arena_size / 2
+    rng = np.random.default_rng(0)
+    counts = {"detected": 0, "hidden": 0, "wrapped": 0, "between_rays": 0}
+    for _ in range(25):
+        for b in range(env.num_envs):
+            if not _robot_free(s, b, H, hr):
                 continue
-            # a human whose centre, and both sides, are behind an obstacle edge is hidden
-            rel = s.pos[b, i] - r
-            dist = np.linalg.norm(rel)
-            hidden = True
-            for off in (-0.28, 0.0, 0.28):
-                perp = np.array([-rel[1], rel[0]]) / dist
-                target = s.pos[b, i] + off * perp
-                dvec = (target - r) / np.linalg.norm(target - r)
-                hit_d, _ = cast_ray(r[0], r[1], dvec[0], dvec[1], s.verts[b], s.nxt[b],
-                                    s.n_verts[b], s.pos[b], 0.0, np.zeros(H + 1, bool), 0,
-                                    25.0)
-                if hit_d > np.linalg.norm(target - r):
-                    hidden = False
-            if hidden:
-                checked += 1
-                assert not env.detected[b, i]
-    assert checked > 0
+            rects = s.rects[b, :s.n_rects[b]]
+            pose = (*s.pos[b, H], s.theta[b])
+            np.testing.assert_allclose(
+                obs["point_cloud"][b], ref.point_cloud(rects, half, pose, sc.num_rays,
+                                                       sc.ray_range), atol=2e-5)
+            idx = np.flatnonzero(s.active[b, :H])
+            want = {int(idx[i]) for i in ref.detected_set(
+                rects, half, pose, s.pos[b, idx], hr, sc.num_rays, sc.ray_range,
+                sc.detection_fov, sc.detection_range_min, sc.detection_range_max,
+                sc.occlusion, sc.detection_center_ray)}
+            got = set(np.flatnonzero(env.detected[b]).tolist())
+            assert got == want, f"env {b}: detected {sorted(got)}, rules say {sorted(want)}"
+            # the observed rows: the detected humans, relative, nearest first
+            rel = s.pos[b, sorted(want, key=lambda i: np.linalg.norm(s.pos[b, i] - pose[:2]))]
+            m = obs["human_mask"][b]
+            np.testing.assert_allclose(obs["humans"][b, :m.sum(), :2], (rel - pose[:2]),
+                                       atol=1e-5)
+            counts["detected"] += len(want)
+            counts["hidden"] += len(idx) - len(want)
+            for i in want:
+                raw = math.atan2(*(s.pos[b, i] - pose[:2])[::-1]) - pose[2]
+                counts["wrapped"] += abs(raw) > math.pi
+                off = (raw % (2 * math.pi)) / (2 * math.pi / sc.num_rays)
+                counts["between_rays"] += abs(off - round(off)) > 0.3
+        obs, *_ = env.step(rng.integers(0, 9, env.num_envs))
+    # both sides were exercised: humans detected and humans left out, bearings that need
+    # the wrap, and (coarse scan) humans between rays
+    assert counts["detected"] > 100 and counts["wrapped"] > 5, counts
+    if case != "no_occlusion":
+        assert counts["hidden"] > 20, counts
+    if case == "coarse_center_ray":
+        assert counts["between_rays"] > 20, counts
+
+
+def test_a_visible_human_between_two_rays_of_a_coarse_scan_is_detected():
+    """With the centre-ray rule, a human no scan ray touches, in view and unoccluded,
+    is detected (the ray towards its centre hits it first); without it, it is not."""
+    base = {"humans.count_min": 1, "humans.count_max": 1, "humans.static_max": 0,
+            "humans.static_added": False, "obstacles.count_min": 0,
+            "obstacles.count_max": 0, "sensors.num_rays": 8}
+    for center_ray in (True, False):
+        env = BatchedNavEnv("train", 1, overrides={**base,
+                                                   "sensors.detection_center_ray": center_ray})
+        env.reset(seed=0)
+        s = env.state
+        s.pos[0, 1], s.theta[0] = (0.0, 0.0), 0.0
+        # 3 m away at 22.5 degrees: halfway between rays 0 and 1, its 0.3 m radius
+        # spans +-5.7 degrees, so neither ray touches it
+        s.pos[0, 0] = (3 * math.cos(math.pi / 8), 3 * math.sin(math.pi / 8))
+        env._observe(np.ones(1, bool))
+        assert bool(env.detected[0, 0]) == center_ray
+
+
+def test_generated_obstacles_keep_min_gap_by_polygon_distance():
+    """Every pair of generated obstacles is at least ``min_gap`` apart (halved once per
+    counted gap relaxation), by an independent polygon distance."""
+    import numpy_reference as ref
+
+    from heightnav.sim.state import FALLBACK_NAMES
+
+    relaxed_col = FALLBACK_NAMES.index("obstacle_gap_relaxed")
+    for scenario in ("train", "more_constrained"):
+        env = BatchedNavEnv(scenario, num_envs=96)
+        env.reset(seed=3)
+        s, gap = env.state, env.cfg.obstacles.min_gap
+        pairs = 0
+        closest = np.inf
+        for b in range(env.num_envs):
+            relaxed = int(s.fallbacks[b, relaxed_col])
+            polys = [ref.rect_corners(r) for r in s.rects[b, :s.n_rects[b]]]
+            for i in range(len(polys)):
+                for j in range(i):
+                    d = ref.polygon_distance(polys[i], polys[j])
+                    assert d >= gap * 0.5 ** relaxed - 1e-9, (scenario, b, i, j, d)
+                    if relaxed == 0:
+                        closest = min(closest, d)
+                    pairs += 1
+        assert pairs > 1000
+        # the rule binds: some pairs sit close to the gap (a test that could fail)
+        assert closest < 1.5 * gap
 
 
 def test_no_human_penetrates_obstacles_over_long_runs():
@@ -249,35 +324,72 @@ def test_robot_kinematics_and_action_limits():
         env.step(np.array([0, 1]))
 
 
-def test_reference_options_and_bicycle_model_run():
-    for over in ({"robot.wheel_noise_std": 0.15, "robot.start_delay_steps": 2},
-                 {"robot.kinematics": "bicycle", "robot.command_delay_steps": 3},
-                 {"reward.variant": "reference", "reward.goal_radius": 0.3}):
-        env = BatchedNavEnv("train", num_envs=4, overrides=over)
-        env.reset(seed=0)
-        p0 = env.state.pos[:, -1].copy()
-        for _ in range(10):
-            env.step(np.full(4, 7))
-        assert np.all(np.isfinite(env.state.pos))
-        assert not np.allclose(env.state.pos[:, -1], p0)
-    # start delay: the robot does not move in the first steps
-    env = BatchedNavEnv("train", num_envs=1, overrides={"robot.start_delay_steps": 2})
-    env.reset(seed=0)
-    p0 = env.state.pos[0, -1].copy()
-    env.step(np.array([7]))
-    env.step(np.array([7]))
-    assert np.array_equal(env.state.pos[0, -1], p0)
+def test_optional_observation_modes_match_independent_computations():
+    """Each optional input against tests/numpy_reference.py or a direct rasterization:
+    the lidar with humans, the robot-frame human grid, the obstacle edges (every
+    rectangle edge and wall, relative to the robot) and the obstacle circles (on the
+    rectangle edges, at most ``obstacle_circle_spacing`` apart)."""
+    import numpy_reference as ref
 
-
-def test_optional_observation_modes():
-    env = BatchedNavEnv("train", num_envs=4, overrides={
+    env = BatchedNavEnv("more_crowded", num_envs=8, overrides={
         "sensors.lidar_with_humans": True, "sensors.obstacle_circles": True,
         "sensors.obstacle_edges": True, "sensors.occupancy_grid": True})
     obs, _ = env.reset(seed=0)
-    assert np.all(obs["lidar"] <= obs["point_cloud"] + 1e-6)  # humans only shorten rays
-    assert obs["obstacle_circle_mask"].any() and obs["obstacle_edge_mask"].any()
-    assert obs["human_grid"].shape == (4, 32, 32)
-    assert obs["human_grid"].sum() > 0 or not obs["human_mask"].any()
+    s, sc = env.state, env.cfg.sensors
+    H, hr, half = env.max_humans, env.cfg.humans.radius, env.cfg.world.arena_size / 2
+    rng = np.random.default_rng(1)
+    occupied = 0
+    for _ in range(5):
+        for b in range(env.num_envs):
+            if not _robot_free(s, b, H, hr):
+                continue
+            x, y, th = *s.pos[b, H], s.theta[b]
+            rects = s.rects[b, :s.n_rects[b]]
+            # lidar: the point cloud shortened by every human's disc
+            dirs = ref.scan_directions(th, sc.num_rays)
+            humans = s.pos[b, :H][s.active[b, :H]]
+            t_h = ref.ray_circle_distances((x, y), dirs, humans, hr)
+            want = np.minimum(ref.point_cloud(rects, half, (x, y, th), sc.num_rays,
+                                              sc.ray_range), t_h.min(1, initial=np.inf))
+            np.testing.assert_allclose(obs["lidar"][b], want, atol=2e-5)
+            # human grid: cell (r, c) of the robot frame (x forward, y left) is occupied
+            # if its centre is inside an observed human's disc or holds its centre
+            g, res = sc.grid_size, sc.grid_resolution
+            centres = (np.arange(g) + 0.5 - g / 2) * res
+            grid = np.zeros((g, g))
+            m = obs["human_mask"][b]
+            rel = obs["humans"][b, m, :2].astype(float)
+            fx = np.cos(th) * rel[:, 0] + np.sin(th) * rel[:, 1]
+            fy = -np.sin(th) * rel[:, 0] + np.cos(th) * rel[:, 1]
+            for hx, hy in zip(fx, fy, strict=True):
+                inside = (centres[:, None] - hx) ** 2 + (centres[None, :] - hy) ** 2 <= hr ** 2
+                holds = (np.abs(centres[:, None] - hx) <= res / 2) & \
+                    (np.abs(centres[None, :] - hy) <= res / 2)
+                grid[inside | holds] = 1.0
+            np.testing.assert_array_equal(obs["human_grid"][b], grid)
+            occupied += int(grid.sum())
+            # obstacle edges: the rectangles' and the walls' segments, robot-relative
+            em = obs["obstacle_edge_mask"][b]
+            got = obs["obstacle_edges"][b, em].reshape(-1, 2, 2).astype(float)
+            want_edges = ref.static_segments(rects, half) - [x, y]
+            assert len(got) == len(want_edges)
+            for seg in want_edges:  # each segment present once, either direction
+                d = np.minimum(np.abs(got - seg).max((1, 2)),
+                               np.abs(got - seg[::-1]).max((1, 2)))
+                assert (d < 1e-4).sum() == 1, seg
+            # obstacle circles: on the rectangle edges, covering them
+            cm = obs["obstacle_circle_mask"][b]
+            circ = obs["obstacle_circles"][b, cm, :2] + [x, y]
+            rect_segs = ref.static_segments(rects, half)[:-4]
+            for c in circ:
+                assert min(ref.segment_distance(c, c, p0, p1) for p0, p1 in rect_segs) < 1e-4
+            for p0, p1 in rect_segs:
+                for u in np.linspace(0, 1, 9):
+                    point = p0 + u * (p1 - p0)
+                    gap = np.linalg.norm(circ - point, axis=1).min()
+                    assert gap <= sc.obstacle_circle_spacing / 2 + 1e-4
+        obs, *_ = env.step(rng.integers(0, 9, env.num_envs))
+    assert occupied > 0
     base = BatchedNavEnv("train", num_envs=4)
     assert "lidar" not in base.reset(seed=0)[0]
 
@@ -324,3 +436,29 @@ def test_humans_get_new_goals_on_arrival_and_when_stuck():
             changed_at = t
             break
     assert changed_at == env.cfg.humans.stuck_window  # first check with a full window
+
+
+@pytest.mark.parametrize("factor, stuck", [(0.5, True), (0.95, True), (1.05, False),
+                                           (2.0, False)])
+def test_stuck_rule_compares_the_window_mean_with_stuck_speed(factor, stuck):
+    """A human walking steadily at ``factor`` x stuck_speed gets a new goal exactly when
+    the first full window is checked if its mean speed is below stuck_speed, never
+    otherwise (its goal is far enough not to be reached meanwhile)."""
+    over = {"humans.count_min": 1, "humans.count_max": 1, "humans.static_max": 0,
+            "humans.static_added": False, "humans.reactive_fraction": 0.0,
+            "obstacles.count_min": 0, "obstacles.count_max": 0}
+    env = BatchedNavEnv("train", num_envs=1, overrides=over, autoreset=False)
+    env.reset(seed=5)
+    s, h = env.state, env.cfg.humans
+    speed = factor * h.stuck_speed
+    s.pos[0, 0], s.goal[0, 0] = (-4.0, -4.0), (4.0, 4.0)  # 11 m away: never reached
+    s.pos[0, 1] = (4.0, -4.0)  # the robot well out of the way
+    s.max_speed[0, 0] = speed
+    old = s.goal[0, 0].copy()
+    changed_at = None
+    for t in range(1, 3 * h.stuck_window + 1):
+        env.step(np.array([4]))
+        assert np.linalg.norm(s.vel[0, 0]) == pytest.approx(speed, rel=1e-6)
+        if changed_at is None and not np.allclose(s.goal[0, 0], old):
+            changed_at = t
+    assert changed_at == (h.stuck_window if stuck else None)

@@ -106,6 +106,37 @@ def test_wheel_noise_statistics():
     assert abs(np.corrcoef(vs, ws)[0, 1]) < 0.05  # left + right and right - left
 
 
+@pytest.mark.parametrize("v, w", [(0.2, 0.3), (0.2, -0.3), (0.2, 0.5), (-0.3, 1.0),
+                                  (0.0, 0.8)])
+def test_bicycle_model_follows_the_hand_computed_arc(v, w):
+    """The bicycle realises w by a steering angle atan(w L / v), clipped to
+    +-max_steering (w = v tan(steer) / L), cannot turn standing still, and moves on the
+    exact arc of radius v / w: hand-computed poses after 30 steps."""
+    env = _exact_robot({"robot.kinematics": "bicycle"})
+    s, r = env.state, env.cfg.robot
+    s.pos[0, -1], s.theta[0] = (0.0, 0.0), 0.0
+    s.v[0], s.w[0] = v, w
+    if v == 0:
+        w_exec = 0.0
+    else:
+        steer = max(-r.max_steering, min(r.max_steering, math.atan(w * r.wheelbase / v)))
+        w_exec = v * math.tan(steer) / r.wheelbase
+    steps = 30
+    for _ in range(steps):
+        env.step(np.array([KEEP]))
+        assert tuple(env.state.exec_vw[0]) == pytest.approx((v, w_exec), abs=1e-12)
+    if abs(w) == 0.5 or abs(w) == 1.0:
+        assert abs(w_exec) < abs(w) - 0.05  # these commands hit the steering limit
+    t = steps * env.cfg.world.time_step
+    if w_exec == 0:
+        want = (v * t, 0.0, 0.0)
+    else:
+        want = (v / w_exec * math.sin(w_exec * t), v / w_exec * (1 - math.cos(w_exec * t)),
+                math.atan2(math.sin(w_exec * t), math.cos(w_exec * t)))
+    got = (*env.robot_position[0], s.theta[0])
+    assert got == pytest.approx(want, abs=1e-9)
+
+
 def test_start_delay_and_command_delay():
     env = _exact_robot({"robot.start_delay_steps": 2, "robot.command_delay_steps": 1})
     start = env.robot_position[0].copy()

@@ -40,12 +40,12 @@ def _pref(goals, pos, speed):
     return d / np.maximum(n, 1e-9) * np.minimum(speed[:, None], n)
 
 
-def _rvo_sim(pos, vel, radii, speeds, obstacles):
+def _rvo_sim(pos, vel, radii, speeds, obstacles, horizon=5.0, horizon_obst=5.0):
     sim = pyrvo.RVOSimulator()
     sim.set_time_step(TIME_STEP)
     for i in range(len(pos)):
-        sim.add_agent(tuple(pos[i]), 10.0, 10, 5.0, 5.0, float(radii[i]), float(speeds[i]),
-                      tuple(vel[i]))
+        sim.add_agent(tuple(pos[i]), 10.0, 10, horizon, horizon_obst, float(radii[i]),
+                      float(speeds[i]), tuple(vel[i]))
     for o in obstacles:
         sim.add_obstacle([tuple(v) for v in o])
     sim.process_obstacles()
@@ -70,6 +70,29 @@ def test_per_step_velocities_match_rvo2():
             p, v = _rvo_state(sim, len(pos))
             pref = _pref(goals, p, speeds)
             ours = orca_velocities(p, v, pref, radii, speeds, obstacles, time_step=TIME_STEP)
+            for i in range(len(pos)):
+                sim.set_agent_pref_velocity(i, tuple(pref[i]))
+            sim.do_step()
+            _, ref = _rvo_state(sim, len(pos))
+            errors.append(np.linalg.norm(ours - ref, axis=1))
+    errors = np.concatenate(errors)
+    assert np.mean(errors < 1e-3) >= 0.99, np.mean(errors < 1e-3)
+
+
+@pytest.mark.parametrize("horizon, horizon_obst", [(2.0, 6.0), (6.0, 1.0)])
+def test_unequal_time_horizons_match_rvo2(horizon, horizon_obst):
+    """The agent and obstacle horizons each enter their own constraints: with them
+    unequal (either way round), per-step velocities still agree with RVO2."""
+    rng = np.random.default_rng(2)
+    errors = []
+    for _ in range(10):
+        pos, vel, goals, radii, speeds, obstacles = _scene(rng)
+        sim = _rvo_sim(pos, vel, radii, speeds, obstacles, horizon, horizon_obst)
+        for _ in range(60):
+            p, v = _rvo_state(sim, len(pos))
+            pref = _pref(goals, p, speeds)
+            ours = orca_velocities(p, v, pref, radii, speeds, obstacles, time_step=TIME_STEP,
+                                   time_horizon=horizon, time_horizon_obst=horizon_obst)
             for i in range(len(pos)):
                 sim.set_agent_pref_velocity(i, tuple(pref[i]))
             sim.do_step()

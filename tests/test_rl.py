@@ -1,6 +1,7 @@
 """Recurrent PPO: GAE, learning a tiny task, checkpoints, resume, signals, divergence."""
 
 import csv
+import json
 import os
 import signal
 import threading
@@ -175,10 +176,33 @@ def test_every_baseline_network_trains_and_evaluates(tmp_path, policy):
                                                                   "robot.goal_dist_max=2.5"],
                        ppo={"num_minibatches": 2, "epochs": 1})
     trainer = Trainer(cfg, tmp_path / "run", progress=False)
+    before = {k: v.detach().clone() for k, v in trainer.net.named_parameters()}
     trainer.train()
     assert trainer.update == 2
+    # every parameter took part in the loss and moved (no disconnected branch)
+    unchanged = [k for k, v in trainer.net.named_parameters() if torch.equal(v, before[k])]
+    assert not unchanged, unchanged
+    # every input the network declares changes its output
+    from heightnav.policies.astar import PlannerInputs
+    from heightnav.policies.base import obs_to_tensors
+    from heightnav.sim.env import BatchedNavEnv
+
+    net = trainer.net.eval()
+    env = BatchedNavEnv(trainer.scenario, 8)
+    raw = PlannerInputs.for_policy(env, net)(env.reset(seed=0)[0])
+    obs = obs_to_tensors(raw, net.obs_keys, torch.device("cpu"))
+    state = net.initial_state(8, torch.device("cpu"))
+    start = torch.ones(8, dtype=torch.bool)
+    with torch.no_grad():
+        base = net.forward(obs, state, start).logits
+        for key in net.obs_keys:
+            moved = {**obs, key: obs[key].float() + 0.7 if obs[key].dtype != torch.bool
+                     else ~obs[key]}
+            assert not torch.allclose(net.forward(moved, state, start).logits, base), key
     result = trainer.evaluate(4)
     assert result["episodes"] == 4
+    again = trainer.evaluate(4)  # greedy evaluation is a function of the seeds
+    assert json.dumps(result, sort_keys=True) == json.dumps(again, sort_keys=True)
 
 
 def test_a_resumed_run_continues_the_logged_rates_instead_of_nan(tmp_path):
@@ -199,3 +223,44 @@ def test_a_resumed_run_continues_the_logged_rates_instead_of_nan(tmp_path):
             assert rows[10][k] == before[-1][k], k
     ckpt = load_checkpoint(out)
     assert len(ckpt["recent"]["episodes"]) == len(ckpt["recent"]["terms"]) > 0
+
+
+def test_clipped_policy_loss_on_hand_made_tensors():
+    """Each case worked out by hand with clip 0.2: the loss is -A * r until the ratio
+    passes 1 + 0.2 (A > 0) or 1 - 0.2 (A < 0) in the direction A favours, then flat."""
+    from heightnav.rl.ppo import clipped_policy_loss
+
+    cases = [  # advantage, ratio, expected loss
+        (1.0, 1.1, -1.1),   # inside the band: -A r
+        (1.0, 1.5, -1.2),   # A > 0, ratio above 1 + c: clipped at -1.2
+        (1.0, 0.5, -0.5),   # A > 0, ratio below 1 - c: not clipped (pessimistic)
+        (-2.0, 0.5, 1.6),   # A < 0, ratio below 1 - c: clipped at -A (1 - c) = 1.6
+        (-2.0, 1.5, 3.0),   # A < 0, ratio above 1 + c: not clipped
+        (0.0, 3.0, 0.0),
+    ]
+    for adv, ratio, want in cases:
+        r = torch.tensor([ratio], requires_grad=True)
+        loss = clipped_policy_loss(torch.tensor([adv]), r, 0.2)
+        assert loss.item() == pytest.approx(want, abs=1e-6), (adv, ratio)
+        loss.backward()
+        clipped = (adv > 0 and ratio > 1.2) or (adv < 0 and ratio < 0.8)
+        assert r.grad.item() == pytest.approx(0.0 if clipped else -adv), (adv, ratio)
+    # the mean over a batch
+    adv = torch.tensor([1.0, 1.0, -2.0])
+    ratio = torch.tensor([1.1, 1.5, 0.5])
+    assert clipped_policy_loss(adv, ratio, 0.2).item() == pytest.approx((-1.1 - 1.2 + 1.6) / 3)
+
+
+def test_value_loss_on_hand_made_tensors():
+    from heightnav.rl.ppo import value_loss
+
+    ret = torch.tensor([1.0, 1.0, 1.0])
+    old = torch.tensor([0.0, 0.0, 2.0])
+    new = torch.tensor([0.1, 0.9, 1.5])
+    # unclipped: 0.5 * mean((v - R)^2)
+    assert value_loss(new, old, ret, None).item() == pytest.approx(
+        0.5 * (0.81 + 0.01 + 0.25) / 3)
+    # clip 0.2: v_clipped = (0.1, 0.2, 1.8); errors max((v-R)^2, (vc-R)^2) =
+    # (0.81, max(0.01, 0.64), max(0.25, 0.64)) = (0.81, 0.64, 0.64)
+    assert value_loss(new, old, ret, 0.2).item() == pytest.approx(
+        0.5 * (0.81 + 0.64 + 0.64) / 3)

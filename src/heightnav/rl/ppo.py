@@ -76,6 +76,28 @@ class RunningStd:
         return math.sqrt(self.var + 1e-8)
 
 
+def clipped_policy_loss(advantages: torch.Tensor, ratio: torch.Tensor,
+                        clip_coef: float) -> torch.Tensor:
+    """PPO's clipped surrogate, as a loss: mean of max(-A r, -A clip(r, 1-c, 1+c)).
+
+    The pessimistic bound: a ratio moved past 1 +- c in the direction the advantage
+    favours earns nothing more (and no gradient)."""
+    unclipped = -advantages * ratio
+    clipped = -advantages * ratio.clamp(1 - clip_coef, 1 + clip_coef)
+    return torch.max(unclipped, clipped).mean()
+
+
+def value_loss(values: torch.Tensor, old_values: torch.Tensor, returns: torch.Tensor,
+               clip_coef: float | None) -> torch.Tensor:
+    """0.5 * mean squared error to the returns; with ``clip_coef`` the larger of the
+    errors of the new value and of the new value clipped to old +- clip_coef."""
+    err = (values - returns) ** 2
+    if clip_coef is not None:
+        clipped = old_values + (values - old_values).clamp(-clip_coef, clip_coef)
+        err = torch.max(err, (clipped - returns) ** 2)
+    return 0.5 * err.mean()
+
+
 def combine_moments(rows: torch.Tensor) -> tuple[float, float, int]:
     """Mean, population variance and count of the union of groups given as rows of
     (count, mean, M2 = sum of squared deviations), combined in row order (Chan et al.),
@@ -568,14 +590,9 @@ class Trainer:
                 if p.normalize_advantages:
                     adv = (adv - adv.mean()) / (adv.std() + 1e-8) if self.world == 1 else \
                         (adv - adv_mean) / (adv_std + 1e-8)
-                pg_loss = torch.max(-adv * ratio,
-                                    -adv * ratio.clamp(1 - p.clip_coef, 1 + p.clip_coef)).mean()
-                ret, old_v = buf.returns[:, idx], buf.values[:, idx]
-                v_loss = (values - ret) ** 2
-                if p.clip_value:
-                    v_clipped = old_v + (values - old_v).clamp(-p.clip_coef, p.clip_coef)
-                    v_loss = torch.max(v_loss, (v_clipped - ret) ** 2)
-                v_loss = 0.5 * v_loss.mean()
+                pg_loss = clipped_policy_loss(adv, ratio, p.clip_coef)
+                v_loss = value_loss(values, buf.values[:, idx], buf.returns[:, idx],
+                                    p.clip_coef if p.clip_value else None)
                 entropy = dist.entropy().mean()
                 loss = pg_loss + p.value_coef * v_loss - p.entropy_coef * entropy
                 with torch.no_grad():

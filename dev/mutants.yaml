@@ -1,0 +1,184 @@
+# Hand-written mutants for dev/mutation.py: small, realistic bugs in the simulator
+# kernels, geometry, ORCA, metrics, GAE / PPO losses and the deploy rules. Each is one
+# exact text replacement (it must match exactly once, else the list is stale) and names
+# the tests that should catch it (run with -x: the first failure kills it).
+# Why hand-written and not mutmut: the kernels are numba-compiled with cache=True, and
+# numba's cache does not notice a changed callee, so every mutant needs a fresh copy of
+# the tree and a cold compile (~1 min); a tool's hundreds of operator mutants per module
+# would take a day on 2 cores. These are the bugs worth a test.
+
+- id: stuck-sum
+  file: src/heightnav/sim/dynamics.py
+  find: "if mean / window < P.stuck_speed:"
+  replace: "if mean < P.stuck_speed:"
+  tests: [tests/test_env.py]
+- id: stuck-window-late
+  file: src/heightnav/sim/dynamics.py
+  find: "check = S.step[b] >= window and"
+  replace: "check = S.step[b] > window and"
+  tests: [tests/test_env.py]
+- id: action-digits-swapped
+  file: src/heightnav/sim/dynamics.py
+  find: "return action // 3 - 1, action % 3 - 1"
+  replace: "return action % 3 - 1, action // 3 - 1"
+  tests: [tests/test_fidelity.py, tests/test_deploy.py]
+- id: wheel-half-track
+  file: src/heightnav/sim/dynamics.py
+  find: "half = 0.5 * track_width"
+  replace: "half = track_width"
+  tests: [tests/test_fidelity.py]
+- id: wheel-noise-track
+  file: src/heightnav/sim/dynamics.py
+  find: "w = w + (right_noise - left_noise) / P.track_width"
+  replace: "w = w + (right_noise - left_noise) * P.track_width"
+  tests: [tests/test_fidelity.py]
+- id: start-delay-off-by-one
+  file: src/heightnav/sim/dynamics.py
+  find: "if S.step[b] < P.start_delay:"
+  replace: "if S.step[b] <= P.start_delay:"
+  tests: [tests/test_fidelity.py]
+- id: arc-sign
+  file: src/heightnav/sim/dynamics.py
+  find: "dy = -v_eff / w_eff * (math.cos(th1) - math.cos(th))"
+  replace: "dy = v_eff / w_eff * (math.cos(th1) - math.cos(th))"
+  tests: [tests/test_fidelity.py]
+- id: bicycle-no-lower-clip
+  file: src/heightnav/sim/dynamics.py
+  find: "steer = min(P.max_steering, max(-P.max_steering, steer))"
+  replace: "steer = min(P.max_steering, steer)"
+  tests: [tests/test_fidelity.py]
+- id: collision-strict
+  file: src/heightnav/sim/dynamics.py
+  find: "elif d_human <= 0.0 or d_obst <= 0.0 or d_wall <= 0.0:"
+  replace: "elif d_human < -0.05 or d_obst <= 0.0 or d_wall <= 0.0:"
+  tests: [tests/test_env.py, tests/test_metrics.py]
+- id: discomfort-sign
+  file: src/heightnav/sim/dynamics.py
+  find: "terms[R_DISCOMFORT] = d_min - P.discomfort_dist"
+  replace: "terms[R_DISCOMFORT] = P.discomfort_dist - d_min"
+  tests: [tests/test_env.py, tests/test_fidelity.py]
+- id: timeout-one-late
+  file: src/heightnav/sim/dynamics.py
+  find: "if outcome == RUNNING and S.step[b] >= P.max_steps:"
+  replace: "if outcome == RUNNING and S.step[b] > P.max_steps:"
+  tests: [tests/test_env.py]
+- id: fov-not-wrapped
+  file: src/heightnav/sim/sensors.py
+  find: "rel = math.atan2(math.sin(rel), math.cos(rel))\n            if abs(rel) > P.detect_half_fov"
+  replace: "if abs(rel) > P.detect_half_fov"
+  tests: [tests/test_env.py]
+- id: occlusion-radius-zero
+  file: src/heightnav/sim/sensors.py
+  find: "S.n_verts[b], S.pos[b], hr, S.active[b], H, P.ray_range)"
+  replace: "S.n_verts[b], S.pos[b], 0.0, S.active[b], H, P.ray_range)"
+  tests: [tests/test_env.py]
+- id: range-max-slack
+  file: src/heightnav/sim/sensors.py
+  find: "if d < P.detect_min or d > P.detect_max:"
+  replace: "if d < P.detect_min or d > P.detect_max + 0.5:"
+  tests: [tests/test_env.py]
+- id: sort-farthest-first
+  file: src/heightnav/sim/sensors.py
+  find: "while k > 0 and d < order_d[k - 1]:"
+  replace: "while k > 0 and d > order_d[k - 1]:"
+  tests: [tests/test_env.py]
+- id: human-velocity-axis
+  file: src/heightnav/sim/sensors.py
+  find: "humans[b, k, 2] = S.vel[b, i, 0]"
+  replace: "humans[b, k, 2] = S.vel[b, i, 1]"
+  tests: [tests/test_env.py, tests/test_observer.py]
+- id: obstacle-gap-one-radius
+  file: src/heightnav/sim/world.py
+  find: "if dist - ra - rb >= gap:"
+  replace: "if dist - ra >= gap:"
+  tests: [tests/test_env.py]
+- id: human-clear-of-robot
+  file: src/heightnav/sim/world.py
+  find: "clearance = max(near, start_clearance) if k == 0 else near"
+  replace: "clearance = near"
+  tests: [tests/test_fidelity.py, tests/test_env.py]
+- id: orca-agent-horizon
+  file: src/heightnav/sim/orca.py
+  find: "inv_th = 1.0 / time_horizon\n"
+  replace: "inv_th = 1.0 / time_horizon_obst\n"
+  tests: [tests/test_orca.py]
+- id: ray-circle-far-root
+  file: src/heightnav/sim/geometry.py
+  find: "return b - math.sqrt(disc)"
+  replace: "return b + math.sqrt(disc)"
+  tests: [tests/test_env.py, tests/test_geometry.py]
+- id: rect-distance-inside
+  file: src/heightnav/sim/geometry.py
+  find: "return math.sqrt(ox * ox + oy * oy) + min(max(lx, ly), 0.0)"
+  replace: "return math.sqrt(ox * ox + oy * oy)"
+  tests: [tests/test_geometry.py, tests/test_env.py]
+- id: wall-distance-one-axis
+  file: src/heightnav/sim/geometry.py
+  find: "return min(half - abs(px), half - abs(py))"
+  replace: "return half - abs(px)"
+  tests: [tests/test_geometry.py, tests/test_env.py]
+- id: gae-no-done-mask
+  file: src/heightnav/rl/storage.py
+  find: "delta = rewards[t] + gamma * next_value * not_done[t] - values[t]"
+  replace: "delta = rewards[t] + gamma * next_value - values[t]"
+  tests: [tests/test_rl.py]
+- id: gae-no-lambda
+  file: src/heightnav/rl/storage.py
+  find: "last = delta + gamma * gae_lambda * not_done[t] * last"
+  replace: "last = delta + gamma * not_done[t] * last"
+  tests: [tests/test_rl.py]
+- id: ppo-min-instead-of-max
+  file: src/heightnav/rl/ppo.py
+  find: "return torch.max(unclipped, clipped).mean()"
+  replace: "return torch.min(unclipped, clipped).mean()"
+  tests: [tests/test_rl.py]
+- id: ppo-clip-band-one-sided
+  file: src/heightnav/rl/ppo.py
+  find: "clipped = -advantages * ratio.clamp(1 - clip_coef, 1 + clip_coef)"
+  replace: "clipped = -advantages * ratio.clamp(max=1 + clip_coef)"
+  tests: [tests/test_rl.py]
+- id: value-clip-absolute
+  file: src/heightnav/rl/ppo.py
+  find: "clipped = old_values + (values - old_values).clamp(-clip_coef, clip_coef)"
+  replace: "clipped = values.clamp(-clip_coef, clip_coef)"
+  tests: [tests/test_rl.py]
+- id: metrics-collision-set
+  file: src/heightnav/eval/metrics.py
+  find: '"collision_rate": ("collision_human", "collision_obstacle", "collision_wall"),'
+  replace: '"collision_rate": ("collision_human", "collision_obstacle"),'
+  tests: [tests/test_metrics.py, tests/test_eval.py]
+- id: wilson-z-squared
+  file: src/heightnav/eval/metrics.py
+  find: "denom = 1.0 + z * z / n"
+  replace: "denom = 1.0 + z / n"
+  tests: [tests/test_metrics.py]
+- id: spl-no-max
+  file: src/heightnav/eval/metrics.py
+  find: "return shortest / max(driven, shortest, 1e-9)"
+  replace: "return shortest / max(driven, 1e-9)"
+  tests: [tests/test_metrics.py]
+- id: sem-population
+  file: src/heightnav/eval/metrics.py
+  find: "var = sum((v - mean) ** 2 for v in values) / (n - 1)"
+  replace: "var = sum((v - mean) ** 2 for v in values) / n"
+  tests: [tests/test_metrics.py]
+- id: integrator-turn-digit
+  file: src/heightnav/deploy/controller.py
+  find: "self.w = min(self.w_max, max(-self.w_max, self.w + (action % 3 - 1) * self.dw))"
+  replace: "self.w = min(self.w_max, max(-self.w_max, self.w + (action // 3 - 1) * self.dw))"
+  tests: [tests/test_deploy.py, tests/test_ros.py]
+- id: integrator-no-clip
+  file: src/heightnav/deploy/controller.py
+  find: "self.v = min(self.v_max, max(-self.v_max, self.v + (action // 3 - 1) * self.dv))"
+  replace: "self.v = self.v + (action // 3 - 1) * self.dv"
+  tests: [tests/test_deploy.py, tests/test_ros.py]
+- id: ros-odom-stale-ignored
+  file: src/heightnav/deploy/ros_node.py
+  find: "if self.odom is None or now - self.odom[3] > self.stale_s:"
+  replace: "if self.odom is None:"
+  tests: [tests/test_ros.py, tests/test_ros_faults.py]
+- id: ros-future-stamp-accepted
+  file: src/heightnav/deploy/ros_node.py
+  find: "if stamp - clock > self.stale_s:"
+  replace: "if stamp - clock > 1e9:"
+  tests: [tests/test_ros.py, tests/test_ros_faults.py]
