@@ -18,10 +18,20 @@
   replace: "check = S.step[b] > window and"
   tests: [tests/test_env.py]
 - id: action-digits-swapped
-  file: src/heightnav/sim/dynamics.py
+  file: src/heightnav/sim/actions.py
   find: "return action // 3 - 1, action % 3 - 1"
   replace: "return action % 3 - 1, action // 3 - 1"
-  tests: [tests/test_fidelity.py, tests/test_deploy.py]
+  tests: [tests/test_actions.py, tests/test_fidelity.py]
+- id: action-clip-lower
+  file: src/heightnav/sim/actions.py
+  find: "min(max_rotation, max(-max_rotation, w + dw * delta_rotation))"
+  replace: "min(max_rotation, w + dw * delta_rotation)"
+  tests: [tests/test_actions.py, tests/test_fidelity.py]
+- id: nearest-action-normalization
+  file: src/heightnav/sim/actions.py
+  find: "((nw - w_des[b]) / max_rotation) ** 2"
+  replace: "((nw - w_des[b]) / max_speed) ** 2"
+  tests: [tests/test_actions.py, tests/test_planners.py]
 - id: wheel-half-track
   file: src/heightnav/sim/dynamics.py
   find: "half = 0.5 * track_width"
@@ -162,15 +172,15 @@
   find: "var = sum((v - mean) ** 2 for v in values) / (n - 1)"
   replace: "var = sum((v - mean) ** 2 for v in values) / n"
   tests: [tests/test_metrics.py]
-- id: integrator-turn-digit
+- id: integrator-deltas-swapped
   file: src/heightnav/deploy/controller.py
-  find: "self.w = min(self.w_max, max(-self.w_max, self.w + (action % 3 - 1) * self.dw))"
-  replace: "self.w = min(self.w_max, max(-self.w_max, self.w + (action // 3 - 1) * self.dw))"
+  find: "apply_action(self.v, self.w, int(action), self.dv, self.dw,"
+  replace: "apply_action(self.v, self.w, int(action), self.dw, self.dv,"
   tests: [tests/test_deploy.py, tests/test_ros.py]
-- id: integrator-no-clip
+- id: integrator-limits-swapped
   file: src/heightnav/deploy/controller.py
-  find: "self.v = min(self.v_max, max(-self.v_max, self.v + (action // 3 - 1) * self.dv))"
-  replace: "self.v = self.v + (action // 3 - 1) * self.dv"
+  find: "                                      self.v_max, self.w_max)"
+  replace: "                                      self.w_max, self.v_max)"
   tests: [tests/test_deploy.py, tests/test_ros.py]
 - id: ros-odom-stale-ignored
   file: src/heightnav/deploy/ros_node.py

@@ -28,7 +28,6 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-COPY = ("src", "tests", "pyproject.toml")
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc", ".pytest_cache")
 
 
@@ -46,13 +45,21 @@ def load_mutants(path: Path) -> list[dict]:
     return mutants
 
 
+def tracked_files() -> list[str]:
+    """The repository's files (tracked, and new ones git does not ignore): tests read
+    the README, configs and shipped models too."""
+    out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout.split("\n")
+    return [f for f in out if f and (ROOT / f).is_file()]
+
+
 def make_copy(where: Path, mutant: dict | None, source: Path = ROOT) -> None:
-    for name in COPY:
-        src = source / name
-        if src.is_dir():
-            shutil.copytree(src, where / name, ignore=IGNORE)
-        else:
-            shutil.copy2(src, where / name)
+    if source == ROOT:
+        for name in tracked_files():
+            (where / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, where / name)
+    else:
+        shutil.copytree(source, where, ignore=IGNORE, dirs_exist_ok=True)
     if mutant is not None:
         path = where / mutant["file"]
         text = path.read_text()

@@ -9,7 +9,8 @@ from worlds import custom_world as _custom_world
 
 from heightnav.policies import make
 from heightnav.policies.astar import GridPlanner, astar_grid, pure_pursuit_subgoal, waypoints
-from heightnav.policies.planners import best_actions, holonomic_to_unicycle
+from heightnav.policies.planners import holonomic_to_unicycle
+from heightnav.sim.actions import nearest_actions as best_actions
 from heightnav.sim.env import BatchedNavEnv
 
 PLANNERS = ("dwa", "orca", "social_force", "astar")

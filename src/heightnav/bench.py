@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .sim.actions import N_ACTIONS
+
 ALL_SENSORS = {
     "sensors.lidar_with_humans": True,
     "sensors.obstacle_circles": True,
@@ -31,7 +33,7 @@ def time_sim(scenario: str, batch: int, env_steps: int, seed: int = 0,
     env.reset(seed=seed)
     n_batch_steps = max(20, env_steps // batch)
     warmup = 100
-    actions = rng.integers(0, 9, size=(n_batch_steps + warmup, batch))
+    actions = rng.integers(0, N_ACTIONS, size=(n_batch_steps + warmup, batch))
     for k in range(warmup):
         env.step(actions[k])
     t0 = time.perf_counter()

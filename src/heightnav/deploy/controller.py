@@ -13,6 +13,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..sim.actions import N_ACTIONS, apply_action, nearest_action
 from ..sim.dynamics import wheel_limited
 from .observer import DeployObserver
 
@@ -27,8 +28,10 @@ class ActionIntegrator:
         self.v = self.w = 0.0
 
     def apply(self, action: int) -> tuple[float, float]:
-        self.v = min(self.v_max, max(-self.v_max, self.v + (action // 3 - 1) * self.dv))
-        self.w = min(self.w_max, max(-self.w_max, self.w + (action % 3 - 1) * self.dw))
+        if not 0 <= int(action) < N_ACTIONS:
+            raise ValueError(f"action {action}: must be in [0, {N_ACTIONS})")
+        self.v, self.w = apply_action(self.v, self.w, int(action), self.dv, self.dw,
+                                      self.v_max, self.w_max)
         return self.v, self.w
 
     def stop(self) -> None:
@@ -207,15 +210,7 @@ def world_of(env: Any, b: int = 0) -> dict[str, Any]:
 def cmd_to_action(v_cmd: float, w_cmd: float, v: float, w: float, cfg) -> int:
     """The action whose result (the simulator's clipped accumulation from (v, w)) is
     closest to the commanded (v_cmd, w_cmd): exact for commands the policy produced."""
-    r = cfg.robot
-    best, best_err = 4, math.inf
-    for a in range(9):
-        nv = min(r.max_speed, max(-r.max_speed, v + (a // 3 - 1) * r.delta_speed))
-        nw = min(r.max_rotation, max(-r.max_rotation, w + (a % 3 - 1) * r.delta_rotation))
-        err = abs(nv - v_cmd) / r.max_speed + abs(nw - w_cmd) / r.max_rotation
-        if err < best_err:
-            best, best_err = a, err
-    return best
+    return nearest_action(v_cmd, w_cmd, v, w, cfg.robot)
 
 
 def run_in_process(policy: str, scenario: Any, seed: int) -> dict[str, Any]:

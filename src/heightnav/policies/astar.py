@@ -283,7 +283,8 @@ class AStarPurePursuit:
                          for b in range(self.env.num_envs)])
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        from .planners import best_actions, holonomic_to_unicycle
+        from ..sim.actions import nearest_actions
+        from .planners import holonomic_to_unicycle
 
         robot = obs["robot"].astype(np.float64)
         sub = self.subgoals()
@@ -294,7 +295,7 @@ class AStarPurePursuit:
         u = d / np.maximum(dist, 1e-9) * speed
         v_des, w_des = holonomic_to_unicycle(u[:, 0].copy(), u[:, 1].copy(), robot[:, 4].copy(),
                                              self.v_max, self.w_max, self.turn_time, False)
-        return best_actions(v_des, w_des, robot[:, 5].copy(), robot[:, 6].copy(), self.dv,
+        return nearest_actions(v_des, w_des, robot[:, 5].copy(), robot[:, 6].copy(), self.dv,
                             self.dw, self.v_max, self.w_max)
 
 

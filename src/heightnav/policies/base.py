@@ -26,8 +26,7 @@ from torch import Tensor, nn
 from torch.distributions import Categorical
 
 from ..config import ScenarioConfig, load_scenario
-
-N_ACTIONS = 9
+from ..sim.actions import N_ACTIONS
 
 
 class PolicyOutput(NamedTuple):

@@ -2,9 +2,9 @@
 
 A planner is built with the env it drives (``make("dwa", env)``) and called on a batch
 of observations: ``planner(obs) -> actions`` (B,) in the 9-action space. Each planner
-computes a desired velocity; :func:`best_actions` re-maps it to the robot's kinematics
-and action space (the paper's "re-mapping"): the one reachable next (v, w) closest to
-the command. Holonomic commands (ORCA, social force) first go through
+computes a desired velocity; :func:`~heightnav.sim.actions.nearest_actions` re-maps it
+to the robot's kinematics and action space (the paper's "re-mapping"): the one reachable
+next (v, w) closest to the command. Holonomic commands (ORCA, social force) first go through
 :func:`holonomic_to_unicycle`. All per-env work is numba-compiled over the batch.
 
 What each planner knows: DWA uses the observation only (detected humans, obstacles as
@@ -21,25 +21,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..sim.actions import nearest_actions
 from ..sim.geometry import wall_distance
 from ..sim.orca import orca_batch
-
-
-@njit(cache=True)
-def best_actions(v_des, w_des, v, w, dv, dw, v_max, w_max):
-    """Per env, the action whose next (v, w) is closest to (v_des, w_des), distances
-    normalized by the limits (v_max, w_max). Ties go to the lower action index."""
-    out = np.empty(v.shape[0], np.int64)
-    for b in range(v.shape[0]):
-        best, best_cost = 0, 1e300
-        for a in range(9):
-            nv = min(v_max, max(-v_max, v[b] + (a // 3 - 1) * dv))
-            nw = min(w_max, max(-w_max, w[b] + (a % 3 - 1) * dw))
-            cost = ((nv - v_des[b]) / v_max) ** 2 + ((nw - w_des[b]) / w_max) ** 2
-            if cost < best_cost - 1e-12:
-                best, best_cost = a, cost
-        out[b] = best
-    return out
 
 
 @njit(cache=True)
@@ -92,7 +76,7 @@ class _Planner:
         return r[:, 0], r[:, 1], r[:, 2], r[:, 3], r[:, 4], r[:, 5], r[:, 6]
 
     def _map(self, v_des, w_des, v, w):
-        return best_actions(np.ascontiguousarray(v_des), np.ascontiguousarray(w_des),
+        return nearest_actions(np.ascontiguousarray(v_des), np.ascontiguousarray(w_des),
                             np.ascontiguousarray(v), np.ascontiguousarray(w), self.dv, self.dw,
                             self.v_max, self.w_max)
 

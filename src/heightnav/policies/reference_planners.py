@@ -37,10 +37,14 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..sim.actions import N_ACTIONS, action_deltas
 from ..sim.orca import orca_batch
 
-# the reference's action order: index k -> (dv sign, dw sign) = (1 - k // 3, 1 - k % 3)
-_REF_ORDER = np.array([3 * (1 - k // 3 + 1) + (1 - k % 3 + 1) for k in range(9)], np.int64)
+# the reference's action order: index k -> (dv sign, dw sign) = (1 - k // 3, 1 - k % 3).
+# Its discretisation (unnormalized squared error of the deltas, this order for ties) is
+# the authors' rule, kept on purpose; heightnav's planners use sim.actions.nearest_actions.
+_REF_ORDER = np.array([3 * (1 - k // 3 + 1) + (1 - k % 3 + 1) for k in range(N_ACTIONS)],
+                      np.int64)
 _STUCK_ACTION = 3 * 2 + 0  # +dv, -dw (the reference's stuck_action 2)
 
 
@@ -197,9 +201,10 @@ def _discretise(vx, vy, theta, v_cmd, w_cmd, dv, dw, dt, order, out):
         tv = v_des - v_cmd[b]
         tw = err / dt - w_cmd[b]
         best, best_cost = 4, math.inf
-        for k in range(9):
+        for k in range(N_ACTIONS):
             a = order[k]
-            cost = (tv - (a // 3 - 1) * dv) ** 2 + (tw - (a % 3 - 1) * dw) ** 2
+            sv, sw = action_deltas(a)
+            cost = (tv - sv * dv) ** 2 + (tw - sw * dw) ** 2
             if cost < best_cost:
                 best, best_cost = a, cost
         out[b] = best

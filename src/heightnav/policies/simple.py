@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sim.dynamics import N_ACTIONS
+from ..sim.actions import nearest_actions
 
 
 class GoalSeeker:
@@ -54,10 +54,6 @@ class GoalSeeker:
         w_des = np.where(close, dodge * self.w_max, w_des)
         v_des = self.v_max * np.clip(front / self.lookahead, 0.0, 1.0) * np.cos(rel_goal).clip(0.2)
         v_des = np.where(front < 0.15, 0.0, v_des)
-        # best of the 9 actions
-        acts = np.arange(N_ACTIONS)
-        cand_v = np.clip(v[:, None] + (acts // 3 - 1) * self.dv, -self.v_max, self.v_max)
-        cand_w = np.clip(w[:, None] + (acts % 3 - 1) * self.dw, -self.w_max, self.w_max)
-        cost = (cand_v - v_des[:, None]) ** 2 / self.dv**2 + (cand_w - w_des[:, None]) ** 2 / \
-            self.dw**2
-        return cost.argmin(axis=1)
+        return nearest_actions(np.ascontiguousarray(v_des), np.ascontiguousarray(w_des),
+                               np.ascontiguousarray(v), np.ascontiguousarray(w), self.dv,
+                               self.dw, self.v_max, self.w_max)

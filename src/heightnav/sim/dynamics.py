@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .actions import apply_action
 from .geometry import obstacle_distance, wall_distance
 from .jit import leaf
 from .orca import orca_batch
@@ -49,7 +50,6 @@ from .state import (
 )
 from .world import random_human_goal, record_pose
 
-N_ACTIONS = 9
 # reward_terms columns (state.REWARD_TERMS)
 R_GOAL, R_COLLISION, R_DISCOMFORT, R_PROGRESS, R_SPIN, R_TIME, R_REVERSE = range(7)
 
@@ -73,11 +73,6 @@ def _social_step(acc, d_human, ux, uy, theta, step, dt):
     acc[SO_AX], acc[SO_AY] = ax, ay
 
 
-@njit(cache=True, inline="always")
-def action_deltas(action):
-    """Action index 0..8 -> (dv sign, dw sign): dv = action // 3 - 1, dw = action % 3 - 1."""
-    return action // 3 - 1, action % 3 - 1
-
 
 @njit(cache=True, inline="always")
 def wheel_limited(v, w, wheel_radius, track_width, wheel_speed_max):
@@ -97,9 +92,8 @@ def wheel_limited(v, w, wheel_radius, track_width, wheel_speed_max):
 @leaf
 def _robot_motion(S, P, b, action):
     """Update the commanded (v, w) and return the executed (v, w) over this step."""
-    dv, dw = action_deltas(action)
-    S.v[b] = min(P.max_speed, max(-P.max_speed, S.v[b] + dv * P.delta_speed))
-    S.w[b] = min(P.max_rotation, max(-P.max_rotation, S.w[b] + dw * P.delta_rotation))
+    S.v[b], S.w[b] = apply_action(S.v[b], S.w[b], action, P.delta_speed, P.delta_rotation,
+                                  P.max_speed, P.max_rotation)
     v = S.v[b]
     w = S.w[b]
     hist = S.cmd_hist[b]

@@ -23,7 +23,8 @@ from numba import njit
 
 from .._numba_cache import notice_first_compile
 from ..config import ScenarioConfig, load_scenario
-from .dynamics import N_ACTIONS, step_dynamics
+from .actions import N_ACTIONS
+from .dynamics import step_dynamics
 from .geometry import ray_table
 from .maps import MapLayout
 from .rng import seed_state
@@ -215,7 +216,7 @@ class BatchedNavEnv:
         if actions.dtype != np.int64:
             if not np.issubdtype(actions.dtype, np.integer) and not np.all(
                     np.equal(np.mod(actions, 1), 0)):
-                raise ValueError("actions must be integers in [0, 9)")
+                raise ValueError(f"actions must be integers in [0, {N_ACTIONS})")
             actions = actions.astype(np.int64)
         s = self.state
         status = _step_kernel(self._state_fields, self._params_fields, self._layout_fields, actions,

@@ -223,11 +223,13 @@ def world_of(env: Any) -> dict[str, Any]:
 
 def _action_table(env: Any) -> list[str]:
     """Human-readable meaning of each discrete action, from the robot config."""
+    from ..sim.actions import N_ACTIONS, action_deltas
+
     r = env.cfg.robot
     names = []
-    for a in range(env.num_actions):
-        dv, dw = (a // 3 - 1) * r.delta_speed, (a % 3 - 1) * r.delta_rotation
-        names.append(f"dv {dv:+.2f} m/s, dw {dw:+.2f} rad/s")
+    for a in range(N_ACTIONS):
+        dv, dw = action_deltas(a)
+        names.append(f"dv {dv * r.delta_speed:+.2f} m/s, dw {dw * r.delta_rotation:+.2f} rad/s")
     return names
 
 

@@ -1,0 +1,67 @@
+"""Seeded trajectories of every planner and every shipped network, recorded, to show that
+a refactor changes nothing: record before, record after, compare bit for bit.
+
+    python dev/trajectories.py record before.json
+    python dev/trajectories.py record after.json
+    python dev/trajectories.py compare before.json after.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from heightnav.policies import PLANNERS
+from heightnav.viz.recording import load_recording, save_recording
+from heightnav.viz.viewer import record
+
+SEEDS = (0, 1, 2)
+SCENARIOS = ("train", "hallway")
+
+
+def specs() -> list[tuple[str, str]]:
+    from heightnav.rl.checkpoint import shipped_checkpoint
+
+    out = [(p, s) for p in PLANNERS for s in SCENARIOS]
+    out.append((str(shipped_checkpoint("height")), "train"))
+    out.append((str(shipped_checkpoint("height_hallway")), "hallway"))
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("record")
+    r.add_argument("out")
+    c = sub.add_parser("compare")
+    c.add_argument("a")
+    c.add_argument("b")
+    args = ap.parse_args()
+    if args.cmd == "record":
+        eps = []
+        for policy, scenario in specs():
+            eps += record(policy, scenario, SEEDS)
+            print(f"{policy} on {scenario}: {[e['outcome'] for e in eps[-len(SEEDS):]]}")
+        save_recording(eps, args.out)
+        return 0
+    a, b = load_recording(args.a)["episodes"], load_recording(args.b)["episodes"]
+    bad = 0
+    if len(a) != len(b):
+        print(f"{len(a)} episodes vs {len(b)}")
+        return 1
+    for x, y in zip(a, b, strict=True):
+        name = f"{x['policy']} {x['scenario']} seed {x['seed']}"
+        diff = [k for k in x["arrays"] if k not in y["arrays"] or
+                x["arrays"][k].shape != y["arrays"][k].shape or
+                not np.array_equal(x["arrays"][k], y["arrays"][k])]
+        if diff or x["outcome"] != y["outcome"] or x["metrics"] != y["metrics"]:
+            bad += 1
+            print(f"DIFFERENT: {name}: {diff or 'outcome/metrics'}")
+    print(f"{len(a) - bad} of {len(a)} episodes bit-identical")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
