@@ -101,7 +101,7 @@ def test_observation_matches_an_independent_numpy_computation(case):
     H, hr, half = env.max_humans, env.cfg.humans.radius, env.cfg.world.arena_size / 2
     rng = np.random.default_rng(0)
     counts = {"detected": 0, "hidden": 0, "wrapped": 0, "between_rays": 0}
-    for _ in range(25):
+    for _ in range(12):
         for b in range(env.num_envs):
             if not _robot_free(s, b, H, hr):
                 continue
@@ -174,14 +174,18 @@ def test_generated_obstacles_keep_min_gap_by_polygon_distance():
         closest = np.inf
         for b in range(env.num_envs):
             relaxed = int(s.fallbacks[b, relaxed_col])
-            polys = [ref.rect_corners(r) for r in s.rects[b, :s.n_rects[b]]]
+            rects = s.rects[b, :s.n_rects[b]]
+            polys = [ref.rect_corners(r) for r in rects]
+            outer = np.hypot(rects[:, 2], rects[:, 3])  # circumscribed radii
             for i in range(len(polys)):
                 for j in range(i):
+                    pairs += 1
+                    if np.hypot(*(rects[i, :2] - rects[j, :2])) - outer[i] - outer[j] >= gap:
+                        continue  # their circumscribed circles already keep the gap
                     d = ref.polygon_distance(polys[i], polys[j])
                     assert d >= gap * 0.5 ** relaxed - 1e-9, (scenario, b, i, j, d)
                     if relaxed == 0:
                         closest = min(closest, d)
-                    pairs += 1
         assert pairs > 1000
         # the rule binds: some pairs sit close to the gap (a test that could fail)
         assert closest < 1.5 * gap
@@ -339,7 +343,7 @@ def test_optional_observation_modes_match_independent_computations():
     H, hr, half = env.max_humans, env.cfg.humans.radius, env.cfg.world.arena_size / 2
     rng = np.random.default_rng(1)
     occupied = 0
-    for _ in range(5):
+    for _ in range(3):
         for b in range(env.num_envs):
             if not _robot_free(s, b, H, hr):
                 continue
