@@ -243,6 +243,23 @@ def _cmd_ros(args: argparse.Namespace) -> int:
                 print(json.dumps({"steps": len(lat), "latency_ms_median": float(np.median(lat)),
                                   "latency_ms_p99": float(np.percentile(lat, 99))}),
                       flush=True)
+        elif args.mode == "scan-filter":
+            from .deploy.scan_filter import make_node
+            from .sim.maps import MapError
+
+            try:
+                node = make_node(args.map)
+            except (ValueError, MapError, FileNotFoundError) as err:
+                print(f"heightnav ros scan-filter: {err}", file=sys.stderr)
+                return 2
+            from rclpy.executors import ExternalShutdownException
+
+            try:
+                ros_node.spin_until(node, lambda: False, args.duration or 1e12)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            print(json.dumps({"scans": node.scans, "returns_removed": node.removed}),
+                  flush=True)
         else:
             node = ros_node.SimBridge(args.scenario, args.seed, args.result, args.world_out)
             ok = ros_node.spin_until(node, lambda: node.record is not None, args.duration or 600)
@@ -430,12 +447,13 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--numpy", default=None, help="write the NumPy/numba HEIGHT runtime here")
     x.set_defaults(func=_cmd_export)
 
-    ros = sub.add_parser("ros", help="ROS 2: 'run' the policy node, or a simulator 'bridge'")
-    ros.add_argument("mode", choices=["run", "bridge"])
+    ros = sub.add_parser("ros", help="ROS 2: 'run' the policy node, a simulator 'bridge', "
+                         "or the 'scan-filter' that removes map returns from a LiDAR scan")
+    ros.add_argument("mode", choices=["run", "bridge", "scan-filter"])
     ros.add_argument("--policy", default=None,
                      help="run: checkpoint, or an exported .onnx / .ts policy")
-    ros.add_argument("--map", default=None, help="run: map_server YAML of the environment, "
-                     "or a shipped map's name (hallway, lounge)")
+    ros.add_argument("--map", default=None, help="run, scan-filter: map_server YAML of the "
+                     "environment, or a shipped map's name (hallway, lounge)")
     ros.add_argument("--world", default=None, help="run: world JSON written by the bridge")
     ros.add_argument("--scenario", default="train", help="bridge: scenario")
     ros.add_argument("--seed", type=int, default=0, help="bridge: episode seed")
