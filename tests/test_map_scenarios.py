@@ -19,7 +19,7 @@ def _inside(points, boxes, tol=1e-9):
             & (p[..., 1] >= b[..., 1] - tol) & (p[..., 1] <= b[..., 3] + tol)).any(axis=1)
 
 
-@pytest.mark.parametrize("name", ["hallway", "lounge"])
+@pytest.mark.parametrize("name", ["hallway", "lounge", "atrium"])
 def test_map_scenario_places_everything_in_its_regions(name):
     cfg = load_scenario(name)
     layout = cfg.map_layout()
@@ -43,7 +43,7 @@ def test_map_scenario_places_everything_in_its_regions(name):
             assert obstacle_distance(x, y, s.rects[b], s.n_rects[b]) > cfg.humans.radius
 
 
-@pytest.mark.parametrize("name", ["hallway", "lounge"])
+@pytest.mark.parametrize("name", ["hallway", "lounge", "atrium"])
 def test_map_scenarios_are_deterministic_and_humans_stay_out_of_walls(name):
     # same seeds in another batch size and order: the same trajectories, bit for bit
     a = BatchedNavEnv(name, 8, autoreset=False)
@@ -152,3 +152,34 @@ def test_unreachable_goal_distance_is_a_config_error(tmp_path):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match="robot.goal_dist_min"):
         load_scenario(path)
+
+
+def test_atrium_loads_and_every_region_is_reachable_from_every_other():
+    """The atrium map: its size, and A* on it (with the Jackal's radius) joins free points
+    of every robot start, goal and human region to every other."""
+    from heightnav.policies.astar import GridPlanner
+
+    cfg = load_scenario("atrium")
+    assert cfg.robot_model == "jackal" and cfg.world.arena_size == 16.0
+    layout = cfg.map_layout()
+    rects = layout.rects
+    rng = np.random.default_rng(0)
+    regions = [*layout.robot_start, *layout.robot_goal, *layout.human_regions]
+
+    def free_point(box):
+        for _ in range(1000):
+            p = rng.uniform(box[:2], box[2:])
+            if obstacle_distance(p[0], p[1], rects, len(rects)) > cfg.robot.radius + 0.1:
+                return p
+        raise AssertionError(f"region {box} has no free point")
+
+    planner = GridPlanner(cfg.world.arena_size / 2, cfg.robot.radius)
+    points = [free_point(b) for b in regions]
+    for i, a in enumerate(points):
+        for b in points[i + 1:]:
+            assert planner.plan(rects, len(rects), tuple(a), tuple(b)).found, (a, b)
+    # people start spread over the entrances and corners, 14-25 of them, none dropped
+    env = BatchedNavEnv("atrium", 32)
+    env.reset(seed=1)
+    counts = env.state.active[:, :env.max_humans].sum(1)
+    assert counts.min() >= 14 and counts.max() <= 25 and not env.state.fallbacks.any()

@@ -104,6 +104,17 @@ class HumanConfig:
     """ORCA time horizon for obstacles (s)."""
     max_placement_tries: int = 100
     """Tries to place one human without overlap before the fallback is used and counted."""
+    robot_radius_scale: float = 1.0
+    """Reactive humans avoid the robot as if its radius were this many times its own (ORCA
+    only; collisions use the real radius). The authors' Jackal: 2 (branch ``jackal``,
+    ``crowd_sim.py`` near line 1143). 1: the TurtleBot."""
+    freeze_unseen_within: float = 0.0
+    """> 0: a dynamic human outside the robot's detection field of view or range, whose
+    body is closer to the robot's than this (m, surface to surface), stands still for the
+    step, so a person the camera cannot see does not walk into the robot from behind. The
+    authors' Jackal: 0.4 (branch ``jackal``, ``crowd_sim.py`` near lines 1101-1117; their
+    visibility is the camera's ray test, here the field of view and range without
+    occlusion). 0: off."""
 
 
 @dataclass
@@ -256,6 +267,12 @@ class RewardConfig:
     """Factor on the progress term d_goal(t-1) - d_goal(t)."""
     spin_scale: float = 0.05
     """Factor on the spinning penalty -w^2."""
+    spin_in_place_penalty: float = 0.0
+    """> 0: on steps whose commanded v is 0 while w is not, the spin term is this penalty
+    instead (-spin_in_place_penalty): a skid-steer robot should not turn on the spot. The
+    authors' Jackal: 0.5 (branch ``jackal``, ``crowd_sim_var_human.py`` near line 499,
+    which tests v == 0 exactly; here |v| < 1e-9, as accumulated deltas can leave 1e-17).
+    0: off (the TurtleBot)."""
     time_penalty: float = 0.025
     """Constant penalty per step."""
 
@@ -290,6 +307,10 @@ class ScenarioConfig:
     sensors: SensorConfig = field(default_factory=SensorConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     map: MapConfig = field(default_factory=MapConfig)
+    robot_model: str = ""
+    """A robot preset (see ``ROBOT_MODELS``): its values fill every field the scenario and
+    the overrides leave unset. '' : none (the fields as written; the defaults are the
+    TurtleBot 2 of the paper's tables)."""
 
     # ---- derived sizes (not settings) -------------------------------------------------
     @property
@@ -345,6 +366,71 @@ class ScenarioConfig:
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+
+# Robot presets (``robot_model``). Every value with its source in the authors' code
+# (github.com/Shuijing725/CrowdNav_HEIGHT); fields not listed keep their defaults.
+ROBOT_MODELS: dict[str, dict[str, Any]] = {
+    # Clearpath Jackal with a ZED 2i camera, as the branch ``jackal`` simulates it
+    "jackal": {
+        # config.py (main) lines 351-354: robots other than the TurtleBot are 0.3 m
+        "robot.radius": 0.3,
+        # crowd_sim_tb2.py (jackal) ~1057: v, w applied directly (no wheel clip, no
+        # noise), after the command queue; the heading turns by w dt, the position moves
+        # along the new heading (here: the exact arc; they differ by < 1 mm per step)
+        "robot.kinematics": "unicycle",
+        "robot.wheel_noise_std": 0.0,
+        # ~975-990: the TurtleBot's 2-step start delay is commented out for the Jackal;
+        # the queue (deque maxlen 3, zeros first, append then read the front) returns
+        # the command of two steps earlier: the code's comment says "3 steps ago", the
+        # queue gives 2 (tests/test_jackal.py hand-computes the sequence)
+        "robot.start_delay_steps": 0,
+        "robot.command_delay_steps": 2,
+        # ~186-199: one action changes w by acc_w_max * dt, "0.5 rad/s^2 ... to reduce
+        # slippage and wheel damage to jackal": 0.05 rad/s per 0.1 s step. acc_v_max is
+        # not in the public branch (its config is not committed): 0.5 m/s^2 is assumed,
+        # the TurtleBot's 0.05 m/s per step
+        "robot.delta_rotation": 0.05,
+        "robot.delta_speed": 0.05,
+        # crowd_sim_var_human.py (jackal) ~499: spinning in place costs 0.5 per step
+        "reward.spin_in_place_penalty": 0.5,
+        # crowd_sim.py (jackal) ~1101-1117 and ~1143: unseen people near the robot stop;
+        # reactive people avoid the robot as if it were twice its size
+        "humans.freeze_unseen_within": 0.4,
+        "humans.robot_radius_scale": 2.0,
+        # people are detected by the camera only: the ZED 2i's 110 degree horizontal field
+        # of view (Stereolabs datasheet; the branch's camera config is not committed)
+        "sensors.detection_fov": 110.0,
+    },
+}
+
+
+def _apply_robot_model(data: dict[str, Any], keep: set[str] | None = None) -> None:
+    """Fill the preset's values under what ``data`` sets itself; with ``keep`` (the
+    data is a complete config whose robot_model an override changed), the preset
+    replaces every value except the overridden ones in ``keep``."""
+    model = data.get("robot_model") or ""
+    if not model:
+        return
+    if model not in ROBOT_MODELS:
+        raise ConfigError(f"robot_model={model!r}: unknown (known: {', '.join(ROBOT_MODELS)})")
+    for key, value in ROBOT_MODELS[model].items():
+        section, name = key.split(".")
+        node = data.setdefault(section, {})
+        if not isinstance(node, dict):
+            continue
+        if keep is None:
+            node.setdefault(name, value)
+        elif key not in keep:
+            node[name] = value
+
+
+def _override_keys(overrides: dict[str, Any] | list[str] | None) -> set[str]:
+    if not overrides:
+        return set()
+    if isinstance(overrides, (list, tuple)):
+        return {".".join(_parse_override(o)[0]) for o in overrides}
+    return set(overrides)
 
 
 def default_config() -> ScenarioConfig:
@@ -481,7 +567,13 @@ def load_scenario(
                               f"at the top level, got {type(data).__name__}")
         data.setdefault("name", path.stem)
         base_dir = path.parent
+    model_before = data.get("robot_model", "")
     _apply_overrides(data, overrides)
+    complete = isinstance(name_or_path, ScenarioConfig)
+    if complete and data.get("robot_model", "") == model_before:
+        pass  # a resolved config already holds its preset's values
+    else:
+        _apply_robot_model(data, _override_keys(overrides) if complete else None)
     cfg = _from_dict(ScenarioConfig, data, "")
     if cfg.map.file:
         from .sim.maps import MAP_DIR, resolve_map_file

@@ -1,11 +1,15 @@
-"""Draw heightnav's two shipped maps: ``python -m heightnav.maps.draw_maps [OUT_DIR]``.
+"""Draw heightnav's shipped maps: ``python -m heightnav.maps.draw_maps [OUT_DIR]``.
 
-Both are drawn by us in the spirit of the HEIGHT paper's real-world maps (Sec. VI):
+All are drawn by us in the spirit of the HEIGHT paper's real-world maps (Sec. VI and
+its appendix):
 
 * ``hallway``: 12 m x 8 m. A 2.2 m corridor along the top, a room below it, joined by a
   single 1.2 m doorway; a pillar and a cabinet in the room.
 * ``lounge``: 12 m x 10 m. One room with furniture: two seating groups (sofas, coffee
   tables, an armchair), a bar counter, a bookshelf, a pillar and plants.
+* ``atrium``: 16 m x 14 m. A large open hall (the Jackal's atrium): four entrances, one
+  in the middle of each wall, framed by short wall stubs; four pillars; four benches
+  and a planter in the middle.
 
 Boxes are in metres in the map frame (origin at the lower-left corner of the image).
 """
@@ -47,6 +51,21 @@ LOUNGE_BOXES = [
 ]
 
 
+ATRIUM_SIZE = (16.0, 14.0)
+ATRIUM_BOXES = [
+    # entrance frames: stubs 0.8 m into the hall on both sides of each 2.4 m entrance
+    (0.0, 5.6, 1.0, 5.8), (0.0, 8.2, 1.0, 8.4),  # left entrance, y 5.8-8.2
+    (15.0, 5.6, 16.0, 5.8), (15.0, 8.2, 16.0, 8.4),  # right entrance
+    (6.6, 0.0, 6.8, 1.0), (9.2, 0.0, 9.4, 1.0),  # bottom entrance, x 6.8-9.2
+    (6.6, 13.0, 6.8, 14.0), (9.2, 13.0, 9.4, 14.0),  # top entrance
+    # pillars (0.6 m square)
+    (3.7, 3.7, 4.3, 4.3), (3.7, 9.7, 4.3, 10.3), (11.7, 3.7, 12.3, 4.3), (11.7, 9.7, 12.3, 10.3),
+    # benches (1.6 m x 0.45 m) and the central planter
+    (2.2, 6.8, 3.8, 7.25), (12.2, 6.8, 13.8, 7.25), (7.2, 2.6, 8.8, 3.05), (7.2, 10.95, 8.8, 11.4),
+    (7.3, 6.4, 8.7, 7.6),
+]
+
+
 def draw(size: tuple[float, float], boxes: list[tuple[float, float, float, float]]
          ) -> np.ndarray:
     """Occupancy grid (row 0 at the bottom): outer walls plus the boxes."""
@@ -63,7 +82,8 @@ def draw(size: tuple[float, float], boxes: list[tuple[float, float, float, float
 def main(out_dir: str | Path = Path(__file__).parent) -> None:
     out_dir = Path(out_dir)
     for name, size, boxes in (("hallway", HALLWAY_SIZE, HALLWAY_BOXES),
-                              ("lounge", LOUNGE_SIZE, LOUNGE_BOXES)):
+                              ("lounge", LOUNGE_SIZE, LOUNGE_BOXES),
+                              ("atrium", ATRIUM_SIZE, ATRIUM_BOXES)):
         path = save_map(draw(size, boxes), RESOLUTION, (0.0, 0.0), out_dir / f"{name}.yaml")
         print(f"wrote {path}")
 

@@ -183,6 +183,32 @@ def _move_robot(S, P, actions, robot_move):
 
 
 @leaf
+def _freeze_unseen_humans(S, P, b, new_vel):
+    """Dynamic humans close to the robot and outside its detection field of view or range
+    stand still this step (``humans.freeze_unseen_within``). Called before anybody moves:
+    the robot's position is that of time t, its heading is rolled back to time t."""
+    H = S.pos.shape[1] - 1
+    rx = S.pos[b, H, 0]
+    ry = S.pos[b, H, 1]
+    th = S.theta[b] - S.exec_vw[b, 1] * P.time_step
+    for i in range(H):
+        if not S.compute[b, i]:
+            continue
+        dx = S.pos[b, i, 0] - rx
+        dy = S.pos[b, i, 1] - ry
+        d = math.sqrt(dx * dx + dy * dy)
+        if d - P.human_radius - P.robot_radius >= P.freeze_unseen:
+            continue
+        rel = math.atan2(dy, dx) - th
+        rel = math.atan2(math.sin(rel), math.cos(rel))
+        seen = (P.detect_min <= d <= P.detect_max
+                and abs(rel) <= P.detect_half_fov + 1e-12)
+        if not seen:
+            new_vel[b, i, 0] = 0.0
+            new_vel[b, i, 1] = 0.0
+
+
+@leaf
 def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
     """Phases 3-5 of a step: move everybody, collisions, reward, humans' goals."""
     n_env = S.pos.shape[0]
@@ -192,6 +218,8 @@ def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
     rr = P.robot_radius
     for b in range(n_env):
         # 3. move everybody
+        if P.freeze_unseen > 0.0:
+            _freeze_unseen_humans(S, P, b, new_vel)
         for i in range(H):
             if S.compute[b, i]:
                 S.vel[b, i, 0] = new_vel[b, i, 0]
@@ -251,6 +279,8 @@ def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
             else:
                 terms[R_PROGRESS] = P.potential_scale * progress
         terms[R_SPIN] = -P.spin_scale * S.w[b] * S.w[b]
+        if P.spin_in_place > 0.0 and abs(S.v[b]) < 1e-9 and abs(S.w[b]) > 1e-9:
+            terms[R_SPIN] = -P.spin_in_place  # turning on the spot (skid-steer robots)
         terms[R_TIME] = -P.time_penalty
         if S.v[b] < 0.0:
             terms[R_REVERSE] = P.reverse_scale * S.v[b]

@@ -59,6 +59,8 @@ class Params(NamedTuple):
     stuck_interval: int
     stuck_speed: float
     safety_margin: float
+    robot_radius_scale: float
+    freeze_unseen: float
     neighbor_dist: float
     max_neighbors: int
     time_horizon: float
@@ -112,6 +114,7 @@ class Params(NamedTuple):
     discomfort_dist: float
     potential_scale: float
     spin_scale: float
+    spin_in_place: float
     time_penalty: float
     reverse_scale: float
     # sensing
@@ -138,7 +141,8 @@ def make_params(cfg: ScenarioConfig) -> Params:
         circle_radius=h.circle_radius, circle_noise=h.circle_noise,
         goal_tolerance=h.goal_tolerance, stuck_window=h.stuck_window,
         stuck_interval=h.stuck_check_interval, stuck_speed=h.stuck_speed,
-        safety_margin=h.safety_margin, neighbor_dist=h.neighbor_dist,
+        safety_margin=h.safety_margin, robot_radius_scale=h.robot_radius_scale,
+        freeze_unseen=h.freeze_unseen_within, neighbor_dist=h.neighbor_dist,
         max_neighbors=h.max_neighbors, time_horizon=h.time_horizon,
         time_horizon_obst=h.time_horizon_obst, human_tries=h.max_placement_tries,
         static_added=h.static_added, mirror_goal=h.mirror_goal,
@@ -162,7 +166,8 @@ def make_params(cfg: ScenarioConfig) -> Params:
         reference_reward=rw.variant == "reference", goal_reward=rw.goal_reward,
         collision_penalty=rw.collision_penalty, goal_radius=cfg.goal_radius,
         discomfort_dist=rw.discomfort_dist, potential_scale=rw.potential_scale,
-        spin_scale=rw.spin_scale, time_penalty=rw.time_penalty, reverse_scale=rw.reverse_scale,
+        spin_scale=rw.spin_scale, spin_in_place=rw.spin_in_place_penalty,
+        time_penalty=rw.time_penalty, reverse_scale=rw.reverse_scale,
         num_rays=s.num_rays, ray_range=s.ray_range,
         detect_half_fov=math.radians(s.detection_fov) / 2, detect_min=s.detection_range_min,
         detect_max=s.detection_range_max, occlusion=s.occlusion,

@@ -415,7 +415,8 @@ def reset_envs(S, P, L, mask, seeds, seed_rng):
         _place_humans(S, P, L, b)
         # the robot as an ORCA agent, seen by reactive humans only
         S.active[b, H] = True
-        S.radius[b, H] = P.robot_radius + P.safety_margin
+        # reactive humans may give the robot a wider berth (robot_radius_scale)
+        S.radius[b, H] = P.robot_radius * P.robot_radius_scale + P.safety_margin
         S.max_speed[b, H] = P.max_speed
         S.v[b] = 0.0
         S.w[b] = 0.0
