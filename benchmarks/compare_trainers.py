@@ -20,7 +20,7 @@ from pathlib import Path
 
 SNIPPET = r"""
 import csv, json, sys, tempfile
-from heightnav.config import load_train_config
+from heightnav.rl.config import load_train_config
 from heightnav.rl import ppo
 data, updates = json.loads(sys.argv[1]), int(sys.argv[2])
 cfg = load_train_config({**data, "eval_every": 0, "checkpoint_every": 10**6,

@@ -16,10 +16,11 @@ import sys
 
 import numpy as np
 
-from heightnav.config import TEST_SEED_BASE, load_scenario
+from heightnav.config import load_scenario
 from heightnav.eval.metrics import summarize
 from heightnav.eval.runner import run_episodes
 from heightnav.policies import PLANNERS, make, sensor_overrides
+from heightnav.seeds import TEST_SEED_BASE
 from heightnav.sim.env import BatchedNavEnv
 
 # row of docs/fidelity.md -> the overrides that restore heightnav's choice before 0.2

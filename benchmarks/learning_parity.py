@@ -34,10 +34,10 @@ def _train(tree: Path | None, out: Path, steps: int, seed: int) -> float:
 
 
 def _validate(run: Path) -> dict:
-    from heightnav.config import VALIDATION_SEED_BASE
     from heightnav.eval.metrics import summarize, wilson_interval
     from heightnav.eval.runner import run_episodes
     from heightnav.rl.checkpoint import load_policy
+    from heightnav.seeds import VALIDATION_SEED_BASE
 
     net, scenario = load_policy(run)
     seeds = VALIDATION_SEED_BASE + 10_000 + __import__("numpy").arange(VALIDATION_EPISODES)

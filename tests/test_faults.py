@@ -12,7 +12,8 @@ import time
 import pytest
 import yaml
 
-from heightnav.config import ConfigError, load_scenario, load_train_config
+from heightnav.config import ConfigError, load_scenario
+from heightnav.rl.config import load_train_config
 from heightnav.rl.ppo import lock_run_dir
 
 CLI = [sys.executable, "-m", "heightnav.cli"]

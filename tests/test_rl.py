@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 import torch
 
-from heightnav.config import ConfigError, load_train_config
+from heightnav.config import ConfigError
 from heightnav.rl.checkpoint import CheckpointError, load_checkpoint, load_policy
+from heightnav.rl.config import load_train_config
 from heightnav.rl.ppo import Trainer, TrainingDiverged
 from heightnav.rl.storage import compute_gae
 

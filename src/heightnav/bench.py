@@ -239,8 +239,8 @@ def time_train(data: dict, updates: int, warmup: int = 2) -> dict[str, float]:
 
     import torch
 
-    from .config import load_train_config
     from .rl import ppo
+    from .rl.config import load_train_config
 
     cfg = load_train_config({**data, "eval_every": 0, "checkpoint_every": 10**6,
                              "total_steps": 10**9})

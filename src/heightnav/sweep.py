@@ -130,7 +130,7 @@ def load_spec(path: str | Path) -> dict[str, Any]:
 def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
     """The grid's trials in a stable order, each with its ``--set`` overrides; every one is
     checked against the training schema now (a typo fails before any run starts)."""
-    from .config import load_train_config
+    from .rl.config import load_train_config
 
     grid = dict(spec.get("grid") or {})
     extra = dict(grid.pop("set", None) or {})

@@ -160,13 +160,13 @@ class GraphPolicy:
             assert meta["format"] == GRAPH_FORMAT
         except (TypeError, ValueError, KeyError, AssertionError):
             raise ValueError(f"{path}: not a heightnav exported policy (no metadata)") from None
-        from ..config import ScenarioConfig, _from_dict
+        from ..config import ScenarioConfig
 
         self.meta = meta
         self.obs_keys = tuple(meta["inputs"][:-2])
         self.hidden_size = int(meta["hidden_size"])
         self.subgoal_lookahead = float(meta.get("subgoal_lookahead", 0.0))
-        self.scenario = _from_dict(ScenarioConfig, meta["scenario"], "").validate()
+        self.scenario = ScenarioConfig.from_dict(meta["scenario"])
 
     def initial_state(self, batch: int = 1) -> np.ndarray:
         return np.zeros((batch, self.hidden_size), np.float32)

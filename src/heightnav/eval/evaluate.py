@@ -15,8 +15,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from ..config import TEST_SEED_BASE, load_scenario, scenario_names
+from ..config import load_scenario, scenario_names
 from ..policies import NETWORKS, PLANNERS, make, sensor_overrides
+from ..seeds import TEST_SEED_BASE
 from .metrics import summarize
 from .runner import run_episodes
 
@@ -124,7 +125,7 @@ def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success
     protocol), judged on validation seeds (never the test seeds, so the reported test
     numbers stay unbiased) of ``scenario``, by default the run's own training scenario.
     ``metric``: success (highest success rate) or return."""
-    from ..config import VALIDATION_SEED_BASE
+    from ..seeds import VALIDATION_SEED_BASE
 
     folder = Path(run_dir)
     folder = folder / "checkpoints" if (folder / "checkpoints").is_dir() else folder

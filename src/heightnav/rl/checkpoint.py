@@ -69,12 +69,12 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
 
 def load_policy(path: str | Path):
     """The network stored in a checkpoint (eval mode) and its scenario config."""
-    from ..config import ScenarioConfig, _from_dict
+    from ..config import ScenarioConfig
     from ..policies import make
 
     data = load_checkpoint(path)
     cfg = data["config"]
-    scenario = _from_dict(ScenarioConfig, data["scenario"], "").validate()
+    scenario = ScenarioConfig.from_dict(data["scenario"])
     net = make(cfg["policy"], scenario=scenario, **cfg.get("policy_kwargs", {}))
     try:
         net.load_state_dict(data["model"])

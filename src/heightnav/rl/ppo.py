@@ -30,24 +30,18 @@ import numpy as np
 import torch
 from torch.distributions import Categorical
 
-from ..config import (
-    TRAIN_SEED_STRIDE,
-    VALIDATION_SEED_BASE,
-    WORKER_SEED_STRIDE,
-    ScenarioConfig,
-    TrainConfig,
-    load_scenario,
-    load_train_config,
-)
+from ..config import ScenarioConfig, load_scenario
 from ..eval.metrics import summarize
 from ..eval.runner import run_episodes
 from ..policies import make, sensor_overrides
 from ..policies.astar import PLANNER_SHAPES, PlannerInputs
 from ..policies.base import RecurrentActorCritic
+from ..seeds import TRAIN_SEED_STRIDE, VALIDATION_SEED_BASE, WORKER_SEED_STRIDE
 from ..sim.env import BatchedNavEnv, observation_shapes
 from ..sim.state import REWARD_TERMS
 from . import hardware
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from .config import TrainConfig, load_train_config
 from .storage import RolloutBuffer, compute_gae
 from .workers import Group, Helpers
 

@@ -151,7 +151,7 @@ def _helper_main(folder: Path, rank: int, world: int) -> None:
     _die_with_parent()
     store = str(folder / "store")
     try:
-        from ..config import load_train_config
+        from .config import load_train_config
         from .ppo import Trainer
 
         args = torch.load(folder / "args.pt", weights_only=True)
