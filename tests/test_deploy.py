@@ -31,8 +31,9 @@ def test_exported_policy_matches_torch(tmp_path, kw, batch):
     start[-1] = True
     with torch.no_grad():
         ref = net(obs, state, start)
-    logits, new_state = pol.step({k: v.numpy() for k, v in obs.items()}, state.numpy(),
-                                 start.numpy())
+    logits, value, new_state = pol.step({k: v.numpy() for k, v in obs.items()},
+                                        state.numpy(), start.numpy())
+    assert value is None  # the NumPy runtime is actor-only
     np.testing.assert_allclose(logits, ref.logits.numpy(), rtol=1e-4, atol=1e-5)
     np.testing.assert_allclose(new_state, ref.state.numpy(), rtol=1e-4, atol=1e-5)
     if net.rh_attention:

@@ -466,3 +466,25 @@ def test_stuck_rule_compares_the_window_mean_with_stuck_speed(factor, stuck):
         if changed_at is None and not np.allclose(s.goal[0, 0], old):
             changed_at = t
     assert changed_at == (h.stuck_window if stuck else None)
+
+
+@pytest.mark.parametrize("gap", [0.05, 0.2, 0.3])
+def test_discomfort_term_is_the_shortfall_of_the_closest_distance(gap):
+    """Within discomfort_dist (0.25 m) of a human or an obstacle the step's discomfort
+    term is d_min - 0.25 (negative, the closer the worse); farther it is 0."""
+    from worlds import custom_world
+
+    # a static human `gap` m (surface to surface) ahead of a standing robot, and an
+    # obstacle 0.6 m to its left: the human is the closest
+    rr, hr = 0.2, 0.3
+    env = custom_world("goal_seeker", [[0.0, 1.2, 0.2, 0.2, 0.0]], (0.0, 0.0), (-4.0, 0.0),
+                       0.0, human=((rr + hr + gap, 0.0), (rr + hr + gap, 0.0)),
+                       static_human=True)
+    _, _, term, _, info = env.step(np.array([4]))  # keep v = w = 0: nobody moves
+    assert not term[0]
+    got = info["reward_terms"]["discomfort"][0]
+    if gap < env.cfg.reward.discomfort_dist:
+        assert got == pytest.approx(gap - env.cfg.reward.discomfort_dist, abs=1e-9)
+        assert got < 0
+    else:
+        assert got == 0.0

@@ -103,6 +103,36 @@ def test_exported_graph_has_a_dynamic_batch(checkpoints):
     logits, _, new_state = graph.step(obs, state.numpy(), start.numpy())
     np.testing.assert_allclose(logits, ref.logits.numpy(), rtol=1e-4, atol=1e-4)
     np.testing.assert_allclose(new_state, ref.state.numpy(), rtol=1e-4, atol=1e-4)
+    # a Gymnasium observation (int8 mask, float64 arrays) runs and gives the same step
+    gym_obs = {k: (v.astype(np.int8) if k.endswith("mask") else v.astype(np.float64))
+               for k, v in obs.items()}
+    again = graph.step(gym_obs, state.numpy(), start.numpy())
+    np.testing.assert_array_equal(again.logits, logits)
+    np.testing.assert_array_equal(again.state, new_state)
+
+
+def test_every_runtime_returns_the_same_step_record(checkpoints):
+    """NumPy runtime, ONNX and TorchScript: step -> PolicyStep(logits, value, state),
+    equal logits and states (value None only for the actor-only NumPy runtime)."""
+    from heightnav.deploy.export import NumpyHeightPolicy, export_height
+    from heightnav.deploy.runtime import PolicyStep
+
+    net, scenario = load_policy(checkpoints["height"])
+    env = BatchedNavEnv(scenario, 3)
+    obs, _ = env.reset(seed=4)
+    state = np.zeros((3, net.hidden_size), np.float32)
+    start = np.ones(3, bool)
+    numpy_rt = NumpyHeightPolicy.load(export_height(net, checkpoints["tmp"] / "rt.npz"))
+    runtimes = {"numpy": numpy_rt}
+    for fmt, suffix in (("onnx", "onnx"), ("torchscript", "ts")):
+        runtimes[fmt] = GraphPolicy(export_graph(checkpoints["height"],
+                                                 checkpoints["tmp"] / f"rt.{suffix}", fmt))
+    steps = {name: rt.step(obs, state, start) for name, rt in runtimes.items()}
+    for name, out in steps.items():
+        assert isinstance(out, PolicyStep), name
+        assert (out.value is None) == (name == "numpy"), name
+        np.testing.assert_allclose(out.logits, steps["onnx"].logits, rtol=1e-4, atol=1e-4)
+        np.testing.assert_allclose(out.state, steps["onnx"].state, rtol=1e-4, atol=1e-4)
 
 
 def test_controller_runs_the_onnx_policy_like_the_checkpoint(checkpoints):

@@ -71,12 +71,9 @@ def load_runtime(policy: str) -> Runtime:
     net, scenario = load_policy(policy)
     lookahead = float(getattr(net, "subgoal_lookahead", 0.0))
     if isinstance(net, HeightNet):
-        import tempfile
+        from .export import NumpyHeightPolicy
 
-        from .export import NumpyHeightPolicy, export_height
-
-        with tempfile.TemporaryDirectory() as tmp:
-            runtime = NumpyHeightPolicy.load(export_height(net, f"{tmp}/p.npz"))
+        runtime = NumpyHeightPolicy.from_network(net)
 
         def act(obs, state, start):
             a, s = runtime.act(obs, state, np.array([start]))

@@ -17,17 +17,21 @@ from typing import Any
 
 import numpy as np
 
+from .runtime import PolicyStep
+
 EXPORT_FORMAT = "heightnav-numpy-policy-v1"
 
 
-def export_height(net: Any, path: str | Path, scenario: dict[str, Any] | None = None) -> Path:
-    """Write a :class:`~heightnav.policies.height.HeightNet` to ``path`` (.npz)."""
+def height_arrays(net: Any, scenario: dict[str, Any] | None = None
+                  ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """(actor weights, header) of a :class:`~heightnav.policies.height.HeightNet`: what
+    the .npz holds and :class:`NumpyHeightPolicy` runs."""
     from ..policies.height import HeightNet
 
     if not isinstance(net, HeightNet):
         raise TypeError(f"export supports HEIGHT networks (and ablations), not "
                         f"{type(net).__name__}")
-    sd = {k: v.detach().float().numpy() for k, v in net.state_dict().items()}
+    sd = {k: v.detach().float().numpy().copy() for k, v in net.state_dict().items()}
     meta = {
         "format": EXPORT_FORMAT,
         "hh_attention": net.hh_attention, "rh_attention": net.rh_attention,
@@ -40,10 +44,15 @@ def export_height(net: Any, path: str | Path, scenario: dict[str, Any] | None = 
         "subgoal_lookahead": net.subgoal_lookahead,
         "scenario": scenario if scenario is not None else net.cfg.to_dict(),
     }
+    return {k: v for k, v in sd.items() if not k.startswith("critic")}, meta
+
+
+def export_height(net: Any, path: str | Path, scenario: dict[str, Any] | None = None) -> Path:
+    """Write a :class:`~heightnav.policies.height.HeightNet` to ``path`` (.npz)."""
+    weights, meta = height_arrays(net, scenario)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(path, __meta__=np.frombuffer(json.dumps(meta).encode(), np.uint8),
-             **{k: v for k, v in sd.items() if not k.startswith("critic")})
+    np.savez(path, __meta__=np.frombuffer(json.dumps(meta).encode(), np.uint8), **weights)
     return path
 
 
@@ -69,7 +78,7 @@ def _lin(x: np.ndarray, layer: tuple[np.ndarray, np.ndarray], act: int) -> np.nd
 
 
 class NumpyHeightPolicy:
-    """Greedy HEIGHT actor in NumPy: ``step(obs, state, start) -> (logits, state)``.
+    """Greedy HEIGHT actor in NumPy: ``step(obs, state, start) -> PolicyStep`` (value None).
 
     ``obs`` holds the simulator's keys for a batch (``robot`` (B, 7), ``point_cloud``
     (B, R), ``humans`` (B, M, 4), ``human_mask`` (B, M)).
@@ -112,6 +121,14 @@ class NumpyHeightPolicy:
 
     # -------------------------------------------------------------- io
     @classmethod
+    def from_network(cls, net: Any) -> NumpyHeightPolicy:
+        """The runtime of a HEIGHT network in memory (no file; the same arrays as the
+        .npz would hold)."""
+        weights, meta = height_arrays(net)
+        # through the header's JSON, as a loaded file's header is
+        return cls(weights, json.loads(json.dumps(meta)))
+
+    @classmethod
     def load(cls, path: str | Path) -> NumpyHeightPolicy:
         try:
             data = np.load(path, allow_pickle=False)
@@ -145,7 +162,8 @@ class NumpyHeightPolicy:
         return x.reshape(x.shape[0], -1)
 
     def step(self, obs: dict[str, np.ndarray], state: np.ndarray,
-             episode_start: np.ndarray | bool = False) -> tuple[np.ndarray, np.ndarray]:
+             episode_start: np.ndarray | bool = False) -> PolicyStep:
+        """PolicyStep(logits, None, new state): the actor only (no critic weights)."""
         m = self.meta
         mask = np.asarray(obs["human_mask"], bool)
         robot = np.asarray(obs["robot"], np.float64)
@@ -209,13 +227,13 @@ class NumpyHeightPolicy:
         for weight, bias in self.actor:
             a = _lin(a, (weight, bias), 2)
         logits = _lin(a, self.actor_out, 0)
-        return logits, new_state
+        return PolicyStep(logits, None, new_state)
 
     def act(self, obs: dict[str, np.ndarray], state: np.ndarray,
             episode_start: np.ndarray | bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Greedy actions (B,) and the new state."""
-        logits, state = self.step(obs, state, episode_start)
-        return logits.argmax(-1), state
+        out = self.step(obs, state, episode_start)
+        return out.logits.argmax(-1), out.state
 
 
 # ------------------------------------------------------------------ compiled batch-1 path

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from .runtime import PolicyStep, as_graph_inputs
+
 GRAPH_FORMAT = "heightnav-graph-policy-v1"
 FORMATS = ("onnx", "torchscript")
 
@@ -172,28 +174,26 @@ class GraphPolicy:
         return np.zeros((batch, self.hidden_size), np.float32)
 
     def step(self, obs: dict[str, np.ndarray], state: np.ndarray,
-             episode_start: np.ndarray | bool = False
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(logits (B, 9), value (B,), new state (B, hidden))."""
+             episode_start: np.ndarray | bool = False) -> PolicyStep:
+        """PolicyStep(logits (B, 9), value (B,), new state (B, hidden)); masks may come
+        as bool or integers (a Gymnasium observation), the rest as any float."""
         batch = state.shape[0]
         start = np.array(np.broadcast_to(np.asarray(episode_start, np.bool_), (batch,)))
-        inputs = [np.ascontiguousarray(obs[k]) for k in self.obs_keys]
-        inputs = [a if a.dtype == np.bool_ else a.astype(np.float32, copy=False)
-                  for a in inputs]
+        inputs = as_graph_inputs(obs, self.obs_keys)
         inputs += [np.ascontiguousarray(state, np.float32), np.ascontiguousarray(start)]
         if self.backend == "onnx":
             names = [i.name for i in self._session.get_inputs()]
             logits, value, new_state = self._session.run(None, dict(zip(names, inputs,
                                                                         strict=True)))
-            return logits, value, new_state
+            return PolicyStep(logits, value, new_state)
         import torch
 
         with torch.no_grad():
             out = self._module(*[torch.from_numpy(a) for a in inputs])
-        return tuple(o.numpy() for o in out)
+        return PolicyStep(*(o.numpy() for o in out))
 
     def act(self, obs: dict[str, np.ndarray], state: np.ndarray,
             episode_start: np.ndarray | bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Greedy actions (B,) and the new state."""
-        logits, _, state = self.step(obs, state, episode_start)
-        return logits.argmax(-1), state
+        out = self.step(obs, state, episode_start)
+        return out.logits.argmax(-1), out.state
