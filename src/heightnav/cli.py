@@ -510,7 +510,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, ValueError, KeyError, RuntimeError, OSError, TypeError) as err:
+    except (ConfigError, ValueError, RuntimeError, OSError) as err:
+        # bad input, files, devices: a message, exit code 2. TypeError, KeyError and the
+        # like are bugs: they keep their traceback
         print(f"heightnav {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -159,9 +159,10 @@ class GraphPolicy:
             raw = extra["heightnav"]
         try:
             meta = json.loads(raw)
-            assert meta["format"] == GRAPH_FORMAT
-        except (TypeError, ValueError, KeyError, AssertionError):
-            raise ValueError(f"{path}: not a heightnav exported policy (no metadata)") from None
+        except (TypeError, ValueError):
+            meta = None
+        if not isinstance(meta, dict) or meta.get("format") != GRAPH_FORMAT:
+            raise ValueError(f"{path}: not a heightnav exported policy (no metadata)")
         from ..config import ScenarioConfig
 
         self.meta = meta

@@ -1,6 +1,6 @@
 """HEIGHT (paper Sec. IV-B) and its attention ablations, one module.
 
-Data flow per step (sizes are the reference's, see shared/reference/NOTES.md):
+Data flow per step (sizes are the reference implementation's, CrowdNav_HEIGHT):
 
     robot state (7) --Linear 64, ReLU--> robot embedding --Linear 32, ReLU--> v_R
     humans (M, 4)   --Linear 128, ReLU--> HH self-attention (8 heads, key padding mask)

@@ -1,8 +1,10 @@
 """A simple model-based controller: steer to the goal, slow down and turn away from
 whatever the rays (static point cloud) and detected humans put in front of the robot.
 
-It is the demo's stand-in until a trained HEIGHT checkpoint ships; it is not a
-baseline of the paper (DWA, ORCA, social force come with the planner issue).
+It is the demo's fallback when no trained checkpoint is installed and a cheap sanity
+baseline; it is not one of the paper's baselines (those are ``dwa_reference`` and
+``orca_reference``; heightnav's tuned DWA, ORCA and social force are in
+:mod:`heightnav.policies.planners`).
 """
 
 from __future__ import annotations
