@@ -54,16 +54,6 @@ def _isolated(fn, *args):
         return pool.submit(fn, *args).result()
 
 
-def _reference_module():
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "reference_style.py"
-    if not path.exists():
-        return None
-    spec = importlib.util.spec_from_file_location("heightnav_reference_style", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def bench_sim(scenario: str, batch_sizes: list[int], env_steps: int, reference: bool = True,
               reference_steps: int = 300) -> dict[str, float]:
     from .sim.env import BatchedNavEnv
@@ -77,12 +67,13 @@ def bench_sim(scenario: str, batch_sizes: list[int], env_steps: int, reference: 
         print(f"  B={b:<4d} {sps:12,.0f} env-steps/s   ({1e6 / sps:7.1f} us per env-step)")
         sys.stdout.flush()
     if reference:
-        mod = _reference_module()
         missing = [m for m in ("pyrvo", "pybullet") if importlib.util.find_spec(m) is None]
-        if mod is None or missing:
-            print("  reference-style stepping skipped: needs the repository's benchmarks/ "
-                  f"and {', '.join(missing) or 'nothing else'} installed")
+        if missing:
+            print(f"  reference-style stepping skipped: needs {', '.join(missing)} "
+                  "(pip install 'heightnav[bench]' pyrvo)")
             return results
+        from . import bench_reference as mod
+
         env = BatchedNavEnv(scenario, num_envs=1)
         sec = mod.ReferenceStyleEnv(env).run(reference_steps)
         ref_sps = 1.0 / sec

@@ -1,4 +1,5 @@
-"""Reference-style stepping, for speed comparison only (never used at runtime).
+"""Reference-style stepping, for ``heightnav bench sim``'s speed comparison only (never
+used at runtime; pybullet and pyrvo are imported only when it runs).
 
 It reproduces how the authors' code spends its time per environment step: one
 fresh RVO2 simulator per dynamic human (so that each human can see or ignore the
