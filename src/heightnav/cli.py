@@ -29,29 +29,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 def _policy_and_env(spec: str, scenario: str, overrides: list[str] | None):
     """A registered policy name or a checkpoint path -> (policy, batch-of-one env, name)."""
-    from pathlib import Path
+    from .policies.spec import resolve
 
-    from .policies import NETWORKS, PLANNERS, make, sensor_overrides
-    from .sim.env import BatchedNavEnv
-
-    net = None
-    if spec in NETWORKS or spec in PLANNERS:
-        name = spec
-    elif Path(spec).exists():
-        from .rl.checkpoint import load_checkpoint, load_policy
-
-        net, _ = load_policy(spec)
-        name = load_checkpoint(spec)["config"]["policy"]
-    else:
-        raise FileNotFoundError(f"policy {spec!r}: neither a registered policy nor a checkpoint")
-    extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
-    env = BatchedNavEnv(scenario, num_envs=1, overrides=[*(overrides or []), *extra],
-                        autoreset=False)
-    if net is None:
-        net = make(name, env)
-        if name in NETWORKS:
-            net = net.eval()
-    return net, env, name
+    r = resolve(spec, scenario, overrides)
+    return r.policy, r.env, r.name
 
 
 def _cmd_render(args: argparse.Namespace) -> int:

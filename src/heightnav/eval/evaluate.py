@@ -15,8 +15,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ..config import load_scenario, scenario_names
-from ..policies import NETWORKS, PLANNERS, make, sensor_overrides
+from ..config import scenario_names
 from ..seeds import TEST_SEED_BASE
 from .metrics import summarize
 from .runner import run_episodes
@@ -26,25 +25,16 @@ TABLE_SCENARIOS = ("train", "less_crowded", "more_crowded", "less_constrained",
                    "more_constrained")
 
 
-def _build(policy: str, scenario: str):
-    """(policy object, scenario config, label) for a registered name or a checkpoint."""
-    path = Path(policy)
-    if policy not in NETWORKS and policy not in PLANNERS:
-        if not path.exists():
-            raise FileNotFoundError(f"--policy {policy!r}: neither a registered policy "
-                                    f"({', '.join([*NETWORKS, *PLANNERS])}) nor a checkpoint")
-        from ..rl.checkpoint import load_checkpoint, load_policy
+def _build(policy: str, scenario: Any):
+    """(policy object, scenario config, label) for a registered name or a checkpoint
+    (:func:`heightnav.policies.spec.resolve`)."""
+    from ..policies.spec import resolve
 
-        net, _ = load_policy(path)
-        name = load_checkpoint(path)["config"]["policy"]
-        cfg = load_scenario(scenario, [f"{k}={v}" for k, v in sensor_overrides(name).items()])
-        return net, cfg, f"{name}:{path}"
-    cfg = load_scenario(scenario, [f"{k}={v}" for k, v in sensor_overrides(policy).items()])
-    if policy in NETWORKS:
-        return make(policy, scenario=cfg).eval(), cfg, f"{policy} (untrained)"
-    from ..sim.env import BatchedNavEnv
-
-    return make(policy, BatchedNavEnv(cfg, 1)), cfg, policy
+    try:
+        r = resolve(policy, scenario)
+    except FileNotFoundError as err:
+        raise FileNotFoundError(f"--policy {err}") from None
+    return r.policy, r.scenario, r.label
 
 
 # test seeds stay in [TEST_SEED_BASE, TEST_SEED_BASE + MAX_TEST_SEEDS): never a training

@@ -69,10 +69,14 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
 
 def load_policy(path: str | Path):
     """The network stored in a checkpoint (eval mode) and its scenario config."""
+    return network_from_checkpoint(load_checkpoint(path), path)
+
+
+def network_from_checkpoint(data: dict[str, Any], path: str | Path = "<memory>"):
+    """The network (eval mode) and scenario of a loaded checkpoint's contents."""
     from ..config import ScenarioConfig
     from ..policies import make
 
-    data = load_checkpoint(path)
     cfg = data["config"]
     scenario = ScenarioConfig.from_dict(data["scenario"])
     net = make(cfg["policy"], scenario=scenario, **cfg.get("policy_kwargs", {}))

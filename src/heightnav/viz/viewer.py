@@ -61,9 +61,10 @@ def record(policy_spec: str, scenario: str, seeds: Sequence[int],
     ``expected`` maps seeds to the outcome an evaluation reported; a replay that ends
     differently is reported (it would mean the episode is not a pure function of its seed,
     or the evaluation ran other settings)."""
-    from ..cli import _policy_and_env
+    from ..policies.spec import resolve
 
-    policy, env, name = _policy_and_env(policy_spec, scenario, overrides)
+    r = resolve(policy_spec, scenario, overrides)
+    policy, env, name = r.policy, r.env, r.name
     label = label or (name if name == policy_spec else f"{name}:{Path(policy_spec).name}")
     scen = Path(scenario).stem if Path(scenario).suffix else scenario
     out = []
