@@ -7,10 +7,10 @@ keyed by the package's code (:mod:`heightnav._numba_cache`).
 """
 
 from . import _numba_cache  # noqa: F401  (first: the kernels' cache folder, keyed by code)
+from ._version import __version__
 from .config import ConfigError, ScenarioConfig, default_config, load_scenario
 from .sim.gym import register_envs
 
-__version__ = "0.1.0"
 __all__ = ["ConfigError", "ScenarioConfig", "default_config", "load_scenario", "__version__"]
 
 register_envs()

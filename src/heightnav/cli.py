@@ -226,7 +226,7 @@ def _cmd_ros(args: argparse.Namespace) -> int:
                       flush=True)
         elif args.mode == "scan-filter":
             from .deploy.scan_filter import make_node
-            from .sim.maps import MapError
+            from .maps.io import MapError
 
             try:
                 node = make_node(args.map)

@@ -582,7 +582,7 @@ def load_scenario(
         _apply_robot_model(data, _override_keys(overrides) if complete else None)
     cfg = _from_dict(ScenarioConfig, data, "")
     if cfg.map.file:
-        from .sim.maps import MAP_DIR, resolve_map_file
+        from .maps.io import MAP_DIR, resolve_map_file
 
         resolved = resolve_map_file(cfg.map.file, base_dir)
         # shipped maps stay a bare name, so saved configs work on any machine
@@ -744,12 +744,12 @@ def _validate(cfg: ScenarioConfig) -> None:
 
 def _validate_map(cfg: ScenarioConfig) -> None:
     """Load the map (cached), derive the arena from it, check the regions."""
-    from .sim.maps import MapError, resolve_map_file
+    from .maps.io import MapError, resolve_map_file
 
     m = cfg.map
     path = resolve_map_file(m.file)
     if not path.exists():
-        from .sim.maps import shipped_maps
+        from .maps.io import shipped_maps
 
         raise ConfigError(f"map.file={m.file!r}: no such map file (shipped maps: "
                           f"{', '.join(shipped_maps())})")

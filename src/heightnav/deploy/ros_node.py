@@ -85,7 +85,7 @@ class PolicyNode(Node):
         min_cells = int(self._param("map_min_blob_cells", 3, int, lambda v: v >= 0,
                                     "must be >= 0"))
         if rects is None:
-            from ..sim.maps import clean_occupancy, load_map, occupancy_to_rects, resolve_map_file
+            from ..maps.io import clean_occupancy, load_map, occupancy_to_rects, resolve_map_file
 
             if map_yaml is None:
                 raise ValueError("the policy node needs a map (--map) or a world (--world)")

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.maps import OccupancyMap
+from ..maps.io import OccupancyMap
 
 
 class MapReturnFilter:
@@ -95,7 +95,7 @@ def make_node(map_yaml: str | None) -> Any:
     from rclpy.node import Node
     from sensor_msgs.msg import LaserScan
 
-    from ..sim.maps import clean_occupancy, load_map, resolve_map_file
+    from ..maps.io import clean_occupancy, load_map, resolve_map_file
 
     class ScanFilterNode(Node):
         """LaserScan + odometry (map frame) in, the scan without map returns out."""

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from heightnav.sim.maps import save_map
+from heightnav.maps.io import save_map
 
 RESOLUTION = 0.05
 WALL = 0.2

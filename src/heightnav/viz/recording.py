@@ -279,7 +279,7 @@ _SCALES = {"point_cloud": POINT_CLOUD_SCALE, "attention_rh": ATTENTION_SCALE,
 
 def to_document(episodes: list[dict[str, Any]], title: str = "") -> dict[str, Any]:
     """The JSON document of ``episodes`` (format ``heightnav-recording`` version 1)."""
-    from .. import __version__
+    from .._version import __version__
 
     docs = []
     for ep in episodes:
