@@ -117,10 +117,13 @@ def test_observation_matches_an_independent_numpy_computation(case):
                 sc.occlusion, sc.detection_center_ray)}
             got = set(np.flatnonzero(env.detected[b]).tolist())
             assert got == want, f"env {b}: detected {sorted(got)}, rules say {sorted(want)}"
-            # the observed rows: the detected humans, relative, nearest first
-            rel = s.pos[b, sorted(want, key=lambda i: np.linalg.norm(s.pos[b, i] - pose[:2]))]
+            # the observed rows: the detected humans nearest first, position relative to
+            # the robot, world-frame velocity (no noise configured here)
+            order = sorted(want, key=lambda i: np.linalg.norm(s.pos[b, i] - pose[:2]))
             m = obs["human_mask"][b]
-            np.testing.assert_allclose(obs["humans"][b, :m.sum(), :2], (rel - pose[:2]),
+            np.testing.assert_allclose(obs["humans"][b, :m.sum(), :2],
+                                       s.pos[b, order] - pose[:2], atol=1e-5)
+            np.testing.assert_allclose(obs["humans"][b, :m.sum(), 2:], s.vel[b, order],
                                        atol=1e-5)
             counts["detected"] += len(want)
             counts["hidden"] += len(idx) - len(want)
