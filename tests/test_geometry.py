@@ -14,6 +14,7 @@ from heightnav.sim.geometry import (
     ray_table,
     rect_signed_distance,
     segment_hits_rect,
+    wall_distance,
 )
 from heightnav.sim.orca import polygons_to_vertices
 
@@ -106,3 +107,14 @@ def test_segment_hits_rect_matches_dense_sampling(rect, a, b):
         assert got
     if d.min() > step:  # clearly misses
         assert not got
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-5.9, 5.9), st.floats(-5.9, 5.9))
+def test_wall_distance_is_the_distance_to_the_nearest_of_the_four_walls(x, y):
+    half = 6.0
+    walls = [half - x, half + x, half - y, half + y]  # right, left, top, bottom
+    assert wall_distance(x, y, half) == min(walls)
+    # near the top wall the y wall decides, whatever x is
+    assert wall_distance(0.0, 5.9, half) == 6.0 - 5.9
+    assert wall_distance(-5.5, 0.0, half) == 0.5
