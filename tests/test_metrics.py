@@ -82,3 +82,18 @@ def test_path_length_never_includes_the_reset_jump():
     assert len(records) > 16
     for r in records:
         assert r["path_length"] <= r["steps"] * 0.5 * 0.1 + 1e-9
+
+
+def test_wilson_interval_and_standard_error_textbook_values():
+    """Wilson 95% for 8 of 10: (0.4902, 0.9433) (Wilson 1927; Newcombe 1998 table I);
+    0 of 10: (0, 0.2775); the standard error uses the sample (n - 1) variance."""
+    from heightnav.eval.metrics import mean_and_sem, wilson_interval
+
+    assert wilson_interval(8, 10) == pytest.approx((0.4902, 0.9433), abs=1e-4)
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert wilson_interval(50, 100) == pytest.approx((0.4038, 0.5962), abs=1e-4)
+    lo, hi = wilson_interval(3, 0)
+    assert math.isnan(lo) and math.isnan(hi)
+    mean, sem = mean_and_sem([1.0, 2.0, 3.0, 4.0])
+    assert mean == 2.5 and sem == pytest.approx(math.sqrt(5 / 3) / 2)  # s = 1.291, n = 4
+    assert mean_and_sem([7.0]) == (7.0, 0.0)
