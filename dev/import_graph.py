@@ -5,8 +5,8 @@
 
 Layers, bottom up: maps (file IO beside the data), config/seeds/_numba_cache/_version,
 sim, policies, rl, eval, viz, deploy, then the entry points (cli, sweep, bench);
-MODULE_LAYERS places the modules that serve several layers. An import from a lower layer into a higher one
-is "upward".
+MODULE_LAYERS places the modules that serve several layers. An import from a lower
+layer into a higher one is "upward".
 """
 
 from __future__ import annotations

@@ -32,6 +32,10 @@
   find: "((nw - w_des[b]) / max_rotation) ** 2"
   replace: "((nw - w_des[b]) / max_speed) ** 2"
   tests: [tests/test_actions.py, tests/test_planners.py]
+  # equivalent: the candidates form a product grid {v-, v, v+} x {w-, w, w+} and the
+  # cost is a sum of a v term and a w term, so the argmin is the nearest v level with
+  # the nearest w level whatever the weights (up to exact ties, which go low either way)
+  equivalent: true
 - id: wheel-half-track
   file: src/heightnav/sim/dynamics.py
   find: "half = 0.5 * track_width"

@@ -103,6 +103,8 @@ def main() -> int:
     ap.add_argument("--report", default=str(ROOT / "results" / "mutation" / "report.json"))
     ap.add_argument("--check", action="store_true", help="only check that mutants apply")
     ap.add_argument("--skip-baseline", action="store_true")
+    ap.add_argument("--merge", action="store_true",
+                    help="update the mutants run now in an existing report, keep the rest")
     args = ap.parse_args()
     mutants = load_mutants(Path(args.mutants))
     if args.only:
@@ -137,15 +139,28 @@ def main() -> int:
             print(f"{res['status']:>10s}  {res['seconds']:7.1f} s  {m['id']}  ({m['file']})",
                   flush=True)
     snapshot_dir.cleanup()
-    killed = sum(r["status"] == "killed" for r in results)
-    report = {"mutants": len(results), "killed": killed,
-              "kill_rate": killed / len(results) if results else float("nan"),
-              "survivors": [r["id"] for r in results if r["status"] != "killed"],
-              "wall_seconds": round(time.perf_counter() - t0, 1), "results": results}
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                            capture_output=True, text=True).stdout.strip()
+    for r, m in zip(results, mutants, strict=True):
+        r["commit"] = commit  # the tree it ran on (uncommitted edits included)
+        r["equivalent"] = bool(m.get("equivalent", False))
     out = Path(args.report)
+    if args.merge and out.exists():
+        old = {r["id"]: r for r in json.loads(out.read_text())["results"]}
+        old.update({r["id"]: r for r in results})
+        order = [m["id"] for m in load_mutants(Path(args.mutants))]
+        results = [old[i] for i in order if i in old]
+    judged = [r for r in results if not r.get("equivalent")]
+    killed = sum(r["status"] == "killed" for r in judged)
+    report = {"mutants": len(results), "equivalent": [r["id"] for r in results
+                                                      if r.get("equivalent")],
+              "killed": killed, "kill_rate": killed / len(judged) if judged else float("nan"),
+              "survivors": [r["id"] for r in judged if r["status"] != "killed"],
+              "wall_seconds": round(time.perf_counter() - t0, 1), "results": results}
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1))
-    print(f"killed {killed} of {len(results)} ({report['kill_rate']:.0%}); "
+    print(f"killed {killed} of {len(judged)} non-equivalent mutants "
+          f"({report['kill_rate']:.0%}; {len(report['equivalent'])} equivalent); "
           f"survivors: {report['survivors'] or 'none'} -> {out}")
     return 0
 

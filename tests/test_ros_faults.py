@@ -45,10 +45,18 @@ class Feeder:
     """A test-side node: publishes goal, odometry and detections at 10 Hz with a chosen
     fault, and records every cmd_vel with its arrival time."""
 
-    def __init__(self, domain):
+    def __init__(self, domain, sim_time=None):
         os.environ["ROS_DOMAIN_ID"] = str(domain)
         rclpy.init()
         self.node = rclpy.create_node("heightnav_test_feeder")
+        # with sim_time: a /clock frozen at that time, and every stamp at it
+        self.sim_time = sim_time
+        if sim_time is not None:
+            from rosgraph_msgs.msg import Clock as ClockMsg
+
+            self.clock = self.node.create_publisher(ClockMsg, "/clock", 10)
+            self._clock_msg = ClockMsg()
+            self._clock_msg.clock.sec = int(sim_time)
         self.odom = self.node.create_publisher(Odometry, "odom", 10)
         self.people = self.node.create_publisher(PoseArray, "people", 10)
         self.goal = self.node.create_publisher(PoseStamped, "goal", 10)
@@ -57,14 +65,17 @@ class Feeder:
             (time.monotonic(), m.linear.x, m.angular.z)), 10)
 
     def publish(self, fault=None):
-        now = time.time()
+        now = time.time() if self.sim_time is None else float(self.sim_time)
+        if self.sim_time is not None:
+            self.clock.publish(self._clock_msg)
         goal = PoseStamped()
         _stamp(goal.header, now)
         goal.pose.position.x, goal.pose.position.y = -4.0, -4.0
         self.goal.publish(goal)
         odom = Odometry()
         _stamp(odom.header, now - 1.0 if fault == "lagging_odometry" else
-               now - 100.0 if fault == "old_stamps" else now)
+               now - 100.0 if fault == "old_stamps" else
+               now + 100.0 if fault == "future_odometry" else now)
         odom.pose.pose.position.x, odom.pose.pose.position.y = 0.0, 0.0
         set_yaw(odom.pose.pose.orientation, 0.0)
         if fault == "zero_quaternion":
@@ -72,7 +83,8 @@ class Feeder:
             q.x = q.y = q.z = q.w = 0.0
         elif fault == "inf_quaternion":
             odom.pose.pose.orientation.w = math.inf
-        self.odom.publish(odom)
+        if fault != "odometry_stops":
+            self.odom.publish(odom)
         people = PoseArray()
         _stamp(people.header, now + 100.0 if fault == "future_detections" else
                now - 100.0 if fault == "old_stamps" else now)
@@ -94,15 +106,18 @@ class Feeder:
         rclpy.shutdown()
 
 
-FAULTS = ["lagging_odometry", "future_detections", "old_stamps", "zero_quaternion",
-          "inf_quaternion"]
+FAULTS = ["lagging_odometry", "future_detections", "future_odometry", "old_stamps",
+          "zero_quaternion", "inf_quaternion", "odometry_stops"]
 
 
 @pytest.mark.parametrize("fault", FAULTS)
 def test_node_publishes_zero_within_the_watchdog_period(tmp_path, fault):
     domain = 60 + FAULTS.index(fault) + os.getpid() % 20
-    node = _start_node(tmp_path, domain)
-    feeder = Feeder(domain)
+    # odometry that stops arriving under a frozen simulated clock: its stamps stay
+    # current on that clock, so only the arrival-time rule can notice
+    sim = fault == "odometry_stops"
+    node = _start_node(tmp_path, domain, *(["-p", "use_sim_time:=true"] if sim else []))
+    feeder = Feeder(domain, sim_time=1000.0 if sim else None)
     try:
         # wait until the node drives on good input (its first commands)
         deadline = time.monotonic() + 60
