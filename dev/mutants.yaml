@@ -78,8 +78,8 @@
   tests: [tests/test_env.py]
 - id: fov-not-wrapped
   file: src/heightnav/sim/sensors.py
-  find: "rel = math.atan2(math.sin(rel), math.cos(rel))\n            if abs(rel) > P.detect_half_fov"
-  replace: "if abs(rel) > P.detect_half_fov"
+  find: "rel = math.atan2(math.sin(rel), math.cos(rel))\n    return abs(rel) <= P.detect_half_fov"
+  replace: "return abs(rel) <= P.detect_half_fov"
   tests: [tests/test_env.py]
 - id: occlusion-radius-zero
   file: src/heightnav/sim/sensors.py

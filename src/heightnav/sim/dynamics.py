@@ -27,6 +27,7 @@ from .geometry import obstacle_distance, wall_distance
 from .jit import leaf
 from .orca import orca_batch
 from .rng import normal
+from .sensors import within_detection
 from .state import (
     COLLISION_HUMAN,
     COLLISION_OBSTACLE,
@@ -194,15 +195,9 @@ def _freeze_unseen_humans(S, P, b, new_vel):
     for i in range(H):
         if not S.compute[b, i]:
             continue
-        dx = S.pos[b, i, 0] - rx
-        dy = S.pos[b, i, 1] - ry
-        d = math.sqrt(dx * dx + dy * dy)
+        seen, d = within_detection(P, S.pos[b, i, 0] - rx, S.pos[b, i, 1] - ry, th)
         if d - P.human_radius - P.robot_radius >= P.freeze_unseen:
             continue
-        rel = math.atan2(dy, dx) - th
-        rel = math.atan2(math.sin(rel), math.cos(rel))
-        seen = (P.detect_min <= d <= P.detect_max
-                and abs(rel) <= P.detect_half_fov + 1e-12)
         if not seen:
             new_vel[b, i, 0] = 0.0
             new_vel[b, i, 1] = 0.0

@@ -101,12 +101,8 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
                 continue
             dx = S.pos[b, i, 0] - rx
             dy = S.pos[b, i, 1] - ry
-            d = math.sqrt(dx * dx + dy * dy)
-            if d < P.detect_min or d > P.detect_max:
-                continue
-            rel = math.atan2(dy, dx) - th
-            rel = math.atan2(math.sin(rel), math.cos(rel))
-            if abs(rel) > P.detect_half_fov + 1e-12:
+            in_view, d = within_detection(P, dx, dy, th)
+            if not in_view:
                 continue
             if P.occlusion and not seen[i] and d > 1e-9:
                 if not P.center_ray:
@@ -163,6 +159,19 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
                 e += 1
         if grid.shape[1] > 0:
             _human_grid(humans[b], human_mask[b], th, hr, grid_res, grid[b])
+
+
+@njit(cache=True, inline="always")
+def within_detection(P, dx, dy, heading):
+    """The detector's range and field-of-view rule for a body at (dx, dy) from a robot
+    facing ``heading`` (occlusion aside): (inside, distance). The one home of the rule:
+    the observation and the Jackal's "unseen people stop" rule both call it."""
+    d = math.sqrt(dx * dx + dy * dy)
+    if d < P.detect_min or d > P.detect_max:
+        return False, d
+    rel = math.atan2(dy, dx) - heading
+    rel = math.atan2(math.sin(rel), math.cos(rel))
+    return abs(rel) <= P.detect_half_fov + 1e-12, d
 
 
 @leaf
