@@ -61,34 +61,17 @@ def _rvo_state(sim, n):
 def test_per_step_velocities_match_rvo2():
     """From RVO2's own state at every step of 100-step rollouts (20 random crowds with
     obstacles), our velocities agree to 1e-3 m/s for >= 99% of agent-steps."""
-    rng = np.random.default_rng(0)
-    errors = []
-    for _ in range(20):
-        pos, vel, goals, radii, speeds, obstacles = _scene(rng)
-        sim = _rvo_sim(pos, vel, radii, speeds, obstacles)
-        for _ in range(100):
-            p, v = _rvo_state(sim, len(pos))
-            pref = _pref(goals, p, speeds)
-            ours = orca_velocities(p, v, pref, radii, speeds, obstacles, time_step=TIME_STEP)
-            for i in range(len(pos)):
-                sim.set_agent_pref_velocity(i, tuple(pref[i]))
-            sim.do_step()
-            _, ref = _rvo_state(sim, len(pos))
-            errors.append(np.linalg.norm(ours - ref, axis=1))
-    errors = np.concatenate(errors)
+    errors = _per_step_errors(np.random.default_rng(0), scenes=20, steps=100)
     assert np.mean(errors < 1e-3) >= 0.99, np.mean(errors < 1e-3)
 
 
-@pytest.mark.parametrize("horizon, horizon_obst", [(2.0, 6.0), (6.0, 1.0)])
-def test_unequal_time_horizons_match_rvo2(horizon, horizon_obst):
-    """The agent and obstacle horizons each enter their own constraints: with them
-    unequal (either way round), per-step velocities still agree with RVO2."""
-    rng = np.random.default_rng(2)
+def _per_step_errors(rng, scenes, steps, horizon=5.0, horizon_obst=5.0):
+    """|ours - RVO2| per agent-step, our velocities computed from RVO2's own state."""
     errors = []
-    for _ in range(10):
+    for _ in range(scenes):
         pos, vel, goals, radii, speeds, obstacles = _scene(rng)
         sim = _rvo_sim(pos, vel, radii, speeds, obstacles, horizon, horizon_obst)
-        for _ in range(60):
+        for _ in range(steps):
             p, v = _rvo_state(sim, len(pos))
             pref = _pref(goals, p, speeds)
             ours = orca_velocities(p, v, pref, radii, speeds, obstacles, time_step=TIME_STEP,
@@ -98,7 +81,15 @@ def test_unequal_time_horizons_match_rvo2(horizon, horizon_obst):
             sim.do_step()
             _, ref = _rvo_state(sim, len(pos))
             errors.append(np.linalg.norm(ours - ref, axis=1))
-    errors = np.concatenate(errors)
+    return np.concatenate(errors)
+
+
+@pytest.mark.parametrize("horizon, horizon_obst", [(2.0, 6.0), (6.0, 1.0)])
+def test_unequal_time_horizons_match_rvo2(horizon, horizon_obst):
+    """The agent and obstacle horizons each enter their own constraints: with them
+    unequal (either way round), per-step velocities still agree with RVO2."""
+    errors = _per_step_errors(np.random.default_rng(2), scenes=10, steps=60,
+                              horizon=horizon, horizon_obst=horizon_obst)
     assert np.mean(errors < 1e-3) >= 0.99, np.mean(errors < 1e-3)
 
 
