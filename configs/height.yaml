@@ -17,14 +17,14 @@ rollout_steps: 16
 # update under bf16 where a timed step says it is faster (AMX CPUs, GPUs), one trainer
 # process per core (data-parallel), the GPU when there is one. "auto" settles by timing
 # (kept on --resume): for bit-identical reruns pin them (e.g. bf16: off, workers: 2).
-# The shipped model was trained before these existed (single process, fp32).
+# The shipped model (models/height/) was trained with this file: 2 workers, fp32 as auto chose.
 bf16: auto
 workers: 0
 device: auto
 ppo:
   learning_rate: 0.0003
   anneal_lr: true
-  epochs: 1
+  epochs: 2
   num_minibatches: 4
   gamma: 0.99
   gae_lambda: 0.95

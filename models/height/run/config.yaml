@@ -18,7 +18,7 @@ ppo:
   adam_eps: 1.0e-05
   gamma: 0.99
   gae_lambda: 0.95
-  epochs: 1
+  epochs: 2
   num_minibatches: 4
   clip_coef: 0.2
   clip_value: true
@@ -29,7 +29,9 @@ ppo:
   normalize_rewards: true
   target_kl: 0.0
   bootstrap_truncated: true
-bf16: false
+bf16: auto
+device: auto
+workers: 2
 torch_threads: 0
 checkpoint_every: 50
 keep_checkpoints: 5
