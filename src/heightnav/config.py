@@ -537,6 +537,21 @@ def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | list[str]
         node[path[-1]] = value
 
 
+def read_yaml_mapping(path: Path, what: str, expected: str = "a mapping") -> dict[str, Any]:
+    """The top-level mapping of a YAML file; a missing file, invalid YAML or another top
+    level fails with a ConfigError naming ``what`` and the path."""
+    if not path.exists():
+        raise ConfigError(f"{what} {str(path)!r}: does not exist")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{what} {str(path)!r}: invalid YAML: {err}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{what} {str(path)!r}: expected {expected} at the top level, "
+                          f"got {type(data).__name__}")
+    return data
+
+
 def scenario_names() -> list[str]:
     """Names of the scenarios shipped with heightnav."""
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
@@ -562,15 +577,7 @@ def load_scenario(
                 raise ConfigError(
                     f"scenario {name_or_path!r}: not found (shipped: {', '.join(scenario_names())})"
                 )
-        elif not path.exists():
-            raise ConfigError(f"scenario file {str(path)!r}: does not exist")
-        try:
-            data = yaml.safe_load(path.read_text()) or {}
-        except yaml.YAMLError as err:
-            raise ConfigError(f"scenario file {str(path)!r}: invalid YAML: {err}") from None
-        if not isinstance(data, dict):
-            raise ConfigError(f"scenario file {str(path)!r}: expected a mapping of sections "
-                              f"at the top level, got {type(data).__name__}")
+        data = read_yaml_mapping(path, "scenario file", "a mapping of sections")
         data.setdefault("name", path.stem)
         base_dir = path.parent
     model_before = data.get("robot_model", "")

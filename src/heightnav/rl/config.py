@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from ..config import ConfigError, _apply_overrides, _check, _from_dict, load_scenario
+from ..config import _apply_overrides, _check, _from_dict, load_scenario, read_yaml_mapping
 from ..seeds import MAX_WORKERS
 
 
@@ -161,16 +161,7 @@ def load_train_config(
     elif isinstance(path, dict):
         data = dict(path)
     else:
-        p = Path(path)
-        if not p.exists():
-            raise ConfigError(f"training config {str(p)!r}: does not exist")
-        try:
-            data = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError as err:
-            raise ConfigError(f"training config {str(p)!r}: invalid YAML: {err}") from None
-        if not isinstance(data, dict):
-            raise ConfigError(f"training config {str(p)!r}: expected a mapping at the top "
-                              f"level, got {type(data).__name__}")
+        data = read_yaml_mapping(Path(path), "training config")
     _apply_overrides(data, overrides)
     if isinstance(data.get("bf16"), bool):  # configs and checkpoints before "auto"
         data["bf16"] = "on" if data["bf16"] else "off"
