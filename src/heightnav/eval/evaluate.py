@@ -145,7 +145,7 @@ def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success
 def save_failures(results: dict[str, Any], out_dir: str | Path, limit: int = 20) -> list[Path]:
     """Render the failed episodes (collision / timeout) of an evaluation as GIFs, and
     all of them in one viewer page (``failures.html``, :mod:`heightnav.viz.viewer`)."""
-    from ..sim.env import BatchedNavEnv
+    from ..policies.spec import resolve
     from ..viz.recording import EpisodeRecorder
     from ..viz.render import record_episode, save_frames
     from ..viz.viewer import write_page
@@ -157,16 +157,17 @@ def save_failures(results: dict[str, Any], out_dir: str | Path, limit: int = 20)
     for name, summary in results["scenarios"].items():
         failed = [r for r in summary["records"] if r["outcome"] != "success"][:limit]
         stem = Path(name).stem  # a scenario given as a YAML path
+        if not failed:
+            continue
+        r = resolve(results["policy"], name)  # once per scenario: one checkpoint read
         for rec in failed:
-            pol, cfg, label = _build(results["policy"], name)
-            env = BatchedNavEnv(cfg, 1, autoreset=False)
             recorder = EpisodeRecorder()
-            frames, replay = record_episode(env, pol, rec["seed"], title=rec["outcome"],
-                                            recorder=recorder)
+            frames, replay = record_episode(r.env, r.policy, rec["seed"],
+                                            title=rec["outcome"], recorder=recorder)
             if replay.get("outcome") != rec["outcome"]:
                 print(f"warning: seed {rec['seed']} replayed as {replay.get('outcome')}, "
                       f"evaluated as {rec['outcome']}")
-            recorded.append(recorder.episode(label, stem, rec["seed"], replay))
+            recorded.append(recorder.episode(r.label, stem, rec["seed"], replay))
             written.append(save_frames(frames, out / f"{stem}_{rec['seed']}_{rec['outcome']}.gif"))
     if recorded:
         written.append(write_page(recorded, out / "failures.html",

@@ -25,12 +25,6 @@ class ResolvedPolicy:
     """How results name it: ``dwa``, ``height (untrained)``, ``height:<path>``."""
     scenario: ScenarioConfig
     """The scenario as the policy sees it (its sensor overrides applied)."""
-    checkpoint: dict[str, Any] | None = None
-    """The checkpoint's contents (config, scenario, weights) when the spec is a file."""
-
-    @property
-    def is_network(self) -> bool:
-        return hasattr(self.policy, "obs_keys") and hasattr(self.policy, "initial_state")
 
 
 def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
@@ -66,4 +60,4 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
         policy, label = make(name, scenario=cfg).eval(), f"{name} (untrained)"
     else:
         policy, label = make(name, env), name
-    return ResolvedPolicy(policy, env, name, label, cfg, data)
+    return ResolvedPolicy(policy, env, name, label, cfg)

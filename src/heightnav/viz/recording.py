@@ -104,9 +104,8 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
         if extra is not None:
             obs = extra(obs)
         start[:] = False
-        if info["episodes"]:
+        if info["episodes"]:  # autoreset is off: obs is the ending episode's last one
             record = info["episodes"][0]
-            obs = info["final_obs"]
             break
     if on_step is not None:
         on_step(StepView(k + 1, env, obs))
@@ -119,6 +118,7 @@ class EpisodeRecorder:
     def __init__(self) -> None:
         self.rows: dict[str, list[np.ndarray]] = {}
         self.world: dict[str, Any] | None = None
+        self.reward_names: list[str] = []
 
     def _add(self, name: str, value: Any) -> None:
         # a copy: state rows are views that the next step overwrites
@@ -193,7 +193,7 @@ class EpisodeRecorder:
             "outcome": record.get("outcome", "unfinished"),
             "metrics": _finite(metrics),
             "num_steps": steps,
-            "reward_names": getattr(self, "reward_names", []),
+            "reward_names": self.reward_names,
             "world": self.world,
             "arrays": arrays,
         }
