@@ -205,6 +205,39 @@ def test_sigterm_to_rank_0_stops_every_worker_with_a_checkpoint(tmp_path):
             os.kill(pid, 0)
 
 
+# rank 0 receives SIGTERM in the worst window: just after the update's gather, when the
+# helpers have already been told "go on"; a rank 0 that stopped on its own flag then
+# waited forever in a checkpoint gather the helper never joined (a CI hang)
+LATE_SIGNAL = """
+import os, signal, sys
+from heightnav import cli
+from heightnav.rl.ppo import Trainer
+share = Trainer._share_episodes
+def late(self, finished):
+    share(self, finished)
+    if self.rank == 0 and self.update == 0:
+        os.kill(os.getpid(), signal.SIGTERM)
+Trainer._share_episodes = late
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+def test_a_signal_just_after_the_gather_stops_every_rank_after_the_same_update(tmp_path):
+    out = tmp_path / "run"
+    sets = [*TINY_SETS, "total_steps=100000000", "checkpoint_every=1000"]
+    proc = subprocess.Popen([sys.executable, "-c", LATE_SIGNAL, "train", "--out", str(out),
+                             "--no-progress", "--set", *sets],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        log, _ = proc.communicate(timeout=150)  # a hang fails here
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM, log
+    # rank 0 saw the signal after update 1 was agreed: every rank stops after update 2
+    assert load_checkpoint(out)["counters"]["update"] == 2, log
+    assert "different weights" not in log
+
+
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA GPU on this machine")
 def test_training_on_cuda_runs_updates_and_its_checkpoint_loads_on_cpu(tmp_path):
     from heightnav.rl.checkpoint import load_policy

@@ -221,6 +221,11 @@ class Trainer:
                 ckpt.get("runtime", {}).get("device") == self.device.type:
             bf16 = bool(ckpt["runtime"]["bf16"])  # a resumed run keeps its precision
         self.bf16 = self._choose_bf16() if bf16 is None else bf16
+        # a signal sets _signal_received at any moment; _stop_signal is the decision to
+        # stop, taken by every rank at the same update from rank 0's gathered flag (a
+        # rank that stopped on its own flag, read after the gather, would leave the
+        # others in a collective it never joins)
+        self._signal_received: int | None = None
         self._stop_signal: int | None = None
 
     @staticmethod
@@ -531,10 +536,10 @@ class Trainer:
         buf = self.buffer
         y, v = buf.returns.flatten().cpu(), buf.values.flatten().cpu()
         if self.world > 1:
-            shared = self.group.gather((finished, self._stop_signal, self._return_moments,
-                                        [_moments(y), _moments(y - v)]))
+            shared = self.group.gather((finished, self._signal_received,
+                                        self._return_moments, [_moments(y), _moments(y - v)]))
         else:
-            shared = [(finished, self._stop_signal, [], [])]
+            shared = [(finished, self._signal_received, [], [])]
         for eps, stop, _, _ in shared:
             if self.rank == 0:
                 for rec, terms in eps:
@@ -706,11 +711,19 @@ class Trainer:
         return tqdm(total=self.num_updates * self.batch_steps, initial=self.global_step,
                     unit="step", unit_scale=True, dynamic_ncols=True)
 
+    def request_stop(self, signum: int) -> None:
+        """Stop after the current update and write a checkpoint (what SIGINT/SIGTERM
+        do). In a data-parallel run the request travels with the update's gather, so all
+        ranks stop after the same update; alone, the run stops after this one."""
+        self._signal_received = signum
+        if self.world == 1:
+            self._stop_signal = signum
+
     def _install_signal_handlers(self):
         def handler(signum, frame):
-            if self._stop_signal is not None:
+            if self._signal_received is not None:
                 raise KeyboardInterrupt
-            self._stop_signal = signum
+            self.request_stop(signum)
             print(f"\nsignal {signum}: finishing this update, then writing a checkpoint")
 
         old = {}
