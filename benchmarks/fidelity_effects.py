@@ -3,7 +3,7 @@ policies in the faithful `train` world with one switch set back to heightnav's e
 choice at a time, on the same test seeds.
 
     python benchmarks/fidelity_effects.py --episodes 200 \
-        --policies orca_reference,dwa_reference,orca,models/height/height.pt
+        --policies orca_reference,dwa_reference,orca,src/heightnav/models/height.pt
 
 Writes a Markdown table to stdout and ``--csv`` if given.
 """

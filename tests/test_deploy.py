@@ -62,7 +62,7 @@ def test_launch_example_passes_only_parameters_the_node_declares():
     params = next(ast.literal_eval(n.value) for n in ast.walk(launch)
                   if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "PARAMETERS")
     source = (root / "src/heightnav/deploy/ros_node.py").read_text()
-    node = source[source.index("class PolicyNode"):source.index("class SimBridge")]
+    node = source[source.index("class PolicyNode"):source.index("def spin_until")]
     declared = set(re.findall(r'\b_param\(\s*"(\w+)"', node))
     topics = re.search(r'for k in\s*\(([^)]*)\)\}', node).group(1)
     declared |= {f"{t.strip().strip(chr(34))}_topic" for t in topics.split(",")}
@@ -76,7 +76,8 @@ def test_deploy_subgoals_equal_the_simulator_provider(frame):
     the robot) equals the simulator's along an episode: exactly in the simulator frame;
     from the map file's own frame the grid is aligned differently, so the path (and the
     point 1.5 m along it) moves a little, never by metres (a frame error would)."""
-    from heightnav.deploy.controller import SubgoalProvider, world_of
+    from heightnav.deploy.controller import SubgoalProvider
+    from heightnav.deploy.harness import world_of
     from heightnav.policies.astar import AStarPurePursuit
     from heightnav.sim.env import BatchedNavEnv
     from heightnav.sim.maps import MAP_DIR, load_map
@@ -122,7 +123,8 @@ def _checkpoint(tmp_path, scenario_overrides=None):
 def test_the_controller_executes_what_the_simulator_does(tmp_path):
     """A TurtleBot policy's commands become the simulator's executed motion (the wheel
     clip); an ideal-unicycle policy's stay as commanded."""
-    from heightnav.deploy.controller import Controller, run_in_process
+    from heightnav.deploy.controller import Controller
+    from heightnav.deploy.harness import run_in_process
     from heightnav.sim.dynamics import wheel_limited
     from heightnav.sim.env import BatchedNavEnv
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from heightnav.deploy.controller import run_in_process
+from heightnav.deploy.harness import run_in_process
 from heightnav.policies import make, sensor_overrides
 from heightnav.rl.checkpoint import load_policy, save_checkpoint, shipped_checkpoint
 from heightnav.sim.env import BatchedNavEnv

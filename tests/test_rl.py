@@ -73,6 +73,22 @@ def test_bad_training_config_names_the_field():
         load_train_config({"ppo": {"learning_rat": 1e-3}})
 
 
+def test_shipped_training_configs_load_by_name_and_the_bench_measures_the_shipped_one():
+    from heightnav.bench import _tuned_train
+    from heightnav.rl.config import TRAIN_CONFIG_DIR, train_config_names
+
+    assert {"height", "reference_ppo"} <= set(train_config_names())
+    assert "table2_sweep" not in train_config_names()  # a sweep spec, not a config
+    by_name = load_train_config("height")
+    by_path = load_train_config(TRAIN_CONFIG_DIR / "height.yaml")
+    assert by_name.to_dict() == by_path.to_dict()
+    assert by_name.ppo.epochs == 2 and by_name.policy_kwargs["human_embed_size"] == 64
+    # bench train times the file the shipped model was trained with, not a copy of it
+    assert load_train_config(_tuned_train()).to_dict() == by_name.to_dict()
+    with pytest.raises(ConfigError, match="shipped config.*height"):
+        load_train_config("heigth")
+
+
 def test_ppo_learns_the_tiny_task(tmp_path):
     # one thread: two threads thrash when the cores are busy (2.5 min then, 47 s on one).
     # On one thread seeds 0 and 2 reach 0.98 greedy success, seed 1 0.75 (measured).

@@ -5,7 +5,6 @@ from __future__ import annotations
 import importlib.util
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -128,9 +127,7 @@ def bench_policy(scenario: str = "train", batch_sizes: list[int] | None = None,
     threads = torch.get_num_threads()
     variants = [(n, n, {}) for n in (names or NETWORKS)]
     if names is None:
-        tuned = {"human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
-                 "head_sizes": (128, 128)}
-        variants.insert(1, ("height (configs/height.yaml)", "height", tuned))
+        variants.insert(1, ("height (configs/height.yaml)", "height", _tuned_kwargs()))
     print(f"heightnav bench policy: scenario {scenario!r}, median of {repeats} forwards "
           f"(one recurrent step, no grad); batch 1 on 1 thread, larger batches on {threads}")
     header = f"  {'network':30s} {'params':>9s}" + "".join(
@@ -156,9 +153,7 @@ def bench_policy(scenario: str = "train", batch_sizes: list[int] | None = None,
     from .deploy.export import NumpyHeightPolicy, export_height
 
     torch.set_num_threads(1)
-    for label, kw in (("height", {}), ("height (configs/height.yaml)", {
-            "human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
-            "head_sizes": (128, 128)})):
+    for label, kw in (("height", {}), ("height (configs/height.yaml)", _tuned_kwargs())):
         torch.manual_seed(0)
         net = make("height", scenario=scenario, **kw).eval()
         with tempfile.TemporaryDirectory() as tmp:
@@ -209,14 +204,20 @@ def bench_planners(scenario: str = "train", batch: int = 64, steps: int = 200,
     return results
 
 
-# configs/height.yaml's run (the shipped HEIGHT), for an installed package too
-TUNED_TRAIN = {
-    "policy": "height",
-    "policy_kwargs": {"human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
-                      "head_sizes": [128, 128]},
-    "num_envs": 256, "rollout_steps": 16,
-    "ppo": {"epochs": 1, "num_minibatches": 4, "normalize_rewards": True},
-}
+def _tuned_train() -> dict:
+    """configs/height.yaml (the shipped HEIGHT's run), from the package: it is there in
+    an installed wheel too."""
+    from .config import read_yaml_mapping
+    from .rl.config import train_config_path
+
+    return read_yaml_mapping(train_config_path("height"), "training config")
+
+
+def _tuned_kwargs() -> dict:
+    """The shipped HEIGHT's network sizes (half the paper's width)."""
+    return dict(_tuned_train()["policy_kwargs"])
+
+
 # what the trainer of 94a2075 and before did: one process, torch's threads, fp32
 SINGLE_PROCESS = {"workers": 1, "bf16": "off", "torch_threads": 0}
 
@@ -284,11 +285,11 @@ def bench_train(config: str | None = None, updates: int = 8, sizes: tuple[str, .
     threads chosen on this machine) against the single-process fp32 trainer of earlier
     releases, measured in the same run, at the tuned and at the reference network sizes.
     Each measurement runs in a fresh process."""
-    import yaml
+    from .config import read_yaml_mapping
+    from .rl.config import train_config_path
 
-    base = dict(TUNED_TRAIN)
-    if config is not None:
-        base = yaml.safe_load(Path(config).read_text()) or {}
+    base = _tuned_train() if config is None else \
+        read_yaml_mapping(train_config_path(config), "training config")
     print(f"heightnav bench train: {config or 'configs/height.yaml settings'}; "
           f"{updates} updates of {base.get('num_envs', 64) * base.get('rollout_steps', 32)} "
           "env-steps after 2 warm-up updates; each in a fresh process")

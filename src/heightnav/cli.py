@@ -242,7 +242,9 @@ def _cmd_ros(args: argparse.Namespace) -> int:
             print(json.dumps({"scans": node.scans, "returns_removed": node.removed}),
                   flush=True)
         else:
-            node = ros_node.SimBridge(args.scenario, args.seed, args.result, args.world_out)
+            from .deploy.sim_bridge import SimBridge
+
+            node = SimBridge(args.scenario, args.seed, args.result, args.world_out)
             ok = ros_node.spin_until(node, lambda: node.record is not None, args.duration or 600)
             print(json.dumps(node.record if ok else {"outcome": "no result (timeout)"},
                              default=float))
@@ -370,7 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=_cmd_view)
 
     t = sub.add_parser("train", help="train a network with recurrent PPO")
-    t.add_argument("--config", default=None, help="training YAML, e.g. configs/height.yaml")
+    t.add_argument("--config", default=None,
+                   help="training YAML or a shipped config's name (height, reference_ppo)")
     t.add_argument("--policy", default=None, help="registered network (default: the config's)")
     t.add_argument("--scenario", default=None, help="scenario name or YAML (default: config's)")
     t.add_argument("--out", default="runs/height", help="run folder (CSV, TensorBoard, ckpts)")
@@ -454,7 +457,7 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="benchmarks: simulator, networks, planners, trainer")
     b.add_argument("what", choices=["sim", "policy", "planners", "train"])
     b.add_argument("--config", default=None,
-                   help="train: training YAML (default: configs/height.yaml's settings)")
+                   help="train: training YAML or shipped name (default: height)")
     b.add_argument("--updates", type=int, default=8, help="train: timed PPO updates")
     b.add_argument("--names", default=None, help="policy: comma-separated networks (all)")
     b.add_argument("--scenario", default="train")

@@ -1,8 +1,9 @@
 """The robot-side control step, free of ROS: pose + detections + goal -> (v, w).
 
 :class:`Controller` is what the ROS 2 policy node runs on each detections message; the
-same object drives :func:`run_in_process`, the reference a closed-loop ROS run is compared
-with.
+same object drives :func:`heightnav.deploy.harness.run_in_process`, the reference a
+closed-loop ROS run is compared with. Nothing here imports the simulator's env: this
+module is the robot side (the harness is the simulator side).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..sim.actions import N_ACTIONS, apply_action, nearest_action
+from ..sim.actions import N_ACTIONS, apply_action
 from ..sim.dynamics import wheel_limited
 from .observer import DeployObserver
 
@@ -195,40 +196,3 @@ class Controller:
             return v, w
         ev, ew = wheel_limited(v, w, *self.wheels)
         return float(ev), float(ew)
-
-
-def world_of(env: Any, b: int = 0) -> dict[str, Any]:
-    """The static map of env b as JSON-able data (rectangles + arena), for the node."""
-    s = env.state
-    return {"rects": s.rects[b, :s.n_rects[b]].tolist(),
-            "arena_half": env.cfg.world.arena_size / 2}
-
-
-def cmd_to_action(v_cmd: float, w_cmd: float, v: float, w: float, cfg) -> int:
-    """The action whose result (the simulator's clipped accumulation from (v, w)) is
-    closest to the commanded (v_cmd, w_cmd): exact for commands the policy produced."""
-    return nearest_action(v_cmd, w_cmd, v, w, cfg.robot)
-
-
-def run_in_process(policy: str, scenario: Any, seed: int) -> dict[str, Any]:
-    """One seeded episode driven by a :class:`Controller` exactly as the ROS node drives
-    the bridge (detected people only, finite-difference velocities), without ROS."""
-    from ..sim.env import BatchedNavEnv
-
-    env = BatchedNavEnv(scenario, 1, autoreset=False)
-    env.reset(seeds=[seed])
-    world = world_of(env)
-    ctrl = Controller(policy, np.array(world["rects"]), world["arena_half"])
-    s, h, cfg = env.state, env.max_humans, env.cfg
-    t = 0.0
-    while True:
-        pose = (float(s.pos[0, h, 0]), float(s.pos[0, h, 1]), float(s.theta[0]))
-        goal = (float(s.goal[0, h, 0]), float(s.goal[0, h, 1]))
-        people = s.pos[0, :h][env.detected[0]]
-        sec = int(t)  # the stamp as a ROS message carries it (ns resolution)
-        v, w = ctrl.step(pose, goal, people, sec + round((t - sec) * 1e9) * 1e-9)
-        _, _, term, trunc, info = env.step(np.array([cmd_to_action(v, w, s.v[0], s.w[0],
-                                                                   cfg)]))
-        t += cfg.world.time_step
-        if term[0] or trunc[0]:
-            return info["episodes"][0]

@@ -12,7 +12,14 @@ from typing import Any
 
 import yaml
 
-from ..config import _apply_overrides, _check, _from_dict, load_scenario, read_yaml_mapping
+from ..config import (
+    ConfigError,
+    _apply_overrides,
+    _check,
+    _from_dict,
+    load_scenario,
+    read_yaml_mapping,
+)
 from ..seeds import MAX_WORKERS
 
 
@@ -151,17 +158,41 @@ class TrainConfig:
         Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
 
 
+# the shipped training configs (``configs/`` of a source checkout links here): the
+# package owns them, so an installed wheel can train and bench with them by name
+TRAIN_CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+
+
+def train_config_names() -> list[str]:
+    """Names of the shipped training configs (``heightnav train --config NAME``)."""
+    return sorted(p.stem for p in TRAIN_CONFIG_DIR.glob("*.yaml")
+                  if "grid" not in (yaml.safe_load(p.read_text()) or {}))
+
+
+def train_config_path(name_or_path: str | Path) -> Path:
+    """A YAML path as given, or the shipped config of that name (no suffix)."""
+    path = Path(name_or_path)
+    if path.suffix:
+        return path
+    shipped = TRAIN_CONFIG_DIR / f"{name_or_path}.yaml"
+    if not shipped.exists():
+        raise ConfigError(f"training config {str(name_or_path)!r}: not a file and not a "
+                          f"shipped config ({', '.join(train_config_names())})")
+    return shipped
+
+
 def load_train_config(
     path: str | Path | dict[str, Any] | None = None,
     overrides: dict[str, Any] | list[str] | None = None,
 ) -> TrainConfig:
-    """A training config from a YAML file (or a dict), with ``a.b=value`` overrides."""
+    """A training config from a YAML file, a shipped config's name (``height``) or a
+    dict, with ``a.b=value`` overrides."""
     if path is None:
         data: dict[str, Any] = {}
     elif isinstance(path, dict):
         data = dict(path)
     else:
-        data = read_yaml_mapping(Path(path), "training config")
+        data = read_yaml_mapping(train_config_path(path), "training config")
     _apply_overrides(data, overrides)
     if isinstance(data.get("bf16"), bool):  # configs and checkpoints before "auto"
         data["bf16"] = "on" if data["bf16"] else "off"

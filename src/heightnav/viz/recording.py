@@ -128,7 +128,7 @@ class EpisodeRecorder:
         env, s = view.env, view.env.state
         H = env.max_humans
         if self.world is None:
-            self.world = world_of(env)
+            self.world = episode_static(env)
         # state k (before action k), observation k
         self._add("robot", [s.pos[0, H, 0], s.pos[0, H, 1], s.theta[0]])
         self._add("humans", np.concatenate([s.pos[0, :H], s.vel[0, :H]], axis=1))
@@ -199,7 +199,7 @@ class EpisodeRecorder:
         }
 
 
-def world_of(env: Any) -> dict[str, Any]:
+def episode_static(env: Any) -> dict[str, Any]:
     """The static part of env 0's episode: arena, obstacles, goal, sizes, sensor."""
     s, cfg = env.state, env.cfg
     H = env.max_humans
