@@ -135,7 +135,7 @@ def _run_cli(args, **kw):
 
 
 def _worker_pids(parent):
-    out = subprocess.run(["pgrep", "-P", str(parent), "-f", "heightnav.rl.workers"],
+    out = subprocess.run(["pgrep", "-P", str(parent), "-f", "heightnav.rl.helper"],
                          capture_output=True, text=True).stdout
     return [int(x) for x in out.split()]
 

@@ -25,12 +25,10 @@ from __future__ import annotations
 
 import datetime
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
 import time
-import traceback
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +73,7 @@ def join_group(rank: int, world: int, store: str) -> Group:
 class Helpers:
     """Ranks 1..W-1 of a run, started by rank 0 (``start``) and reaped (``stop``).
 
-    Each helper is ``python -m heightnav.rl.workers FOLDER RANK WORLD``: a fresh
+    Each helper is ``python -m heightnav.rl.helper FOLDER RANK WORLD``: a fresh
     interpreter (no fork of a process holding torch's threads, and unlike
     multiprocessing's spawn it never re-runs the caller's main script).
     """
@@ -93,7 +91,7 @@ class Helpers:
         with its error instead of leaving rank 0 waiting for it."""
         for r in range(1, self.world):
             self.procs.append(subprocess.Popen(
-                [sys.executable, "-m", "heightnav.rl.workers", str(self.tmp), str(r),
+                [sys.executable, "-m", "heightnav.rl.helper", str(self.tmp), str(r),
                  str(self.world)]))
         while True:
             failed = self.failed()
@@ -132,46 +130,3 @@ class Helpers:
                     p.kill()
                     p.wait()
         shutil.rmtree(self.tmp, ignore_errors=True)
-
-
-def _die_with_parent() -> None:
-    """Linux: SIGTERM this helper when rank 0 dies, however it dies (even SIGKILL)."""
-    try:
-        import ctypes
-
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass  # elsewhere a broken collective ends the helper
-
-
-def _helper_main(folder: Path, rank: int, world: int) -> None:
-    # Ctrl-C reaches the whole process group: rank 0 decides when to stop, and tells
-    # the helpers at the end of the update
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent()
-    store = str(folder / "store")
-    try:
-        from .config import load_train_config
-        from .ppo import Trainer
-
-        args = torch.load(folder / "args.pt", weights_only=True)
-        cfg = load_train_config(args["cfg"])
-        trainer = Trainer(cfg, args["out"], progress=False, rank=rank, world=world,
-                          bf16=args["bf16"])
-        trainer._restore(args["state"])
-        max_updates = args["max_updates"]
-        (folder / f"worker-{rank}.ready").touch()
-        trainer.group = join_group(rank, world, store)
-        try:
-            trainer.train(max_updates=max_updates)
-        finally:
-            trainer.group.close()
-    except BaseException:
-        # rank 0 reports the last line; the whole traceback goes to stderr
-        (folder / f"worker-{rank}.err").write_text(traceback.format_exc())
-        traceback.print_exc()
-        sys.exit(1)
-
-
-if __name__ == "__main__":
-    _helper_main(Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]))
