@@ -6,8 +6,8 @@ import torch
 
 from heightnav.bench import policy_inputs
 from heightnav.deploy.export import NumpyHeightPolicy, export_height
+from heightnav.maps.io import occupancy_to_rects
 from heightnav.policies import make
-from heightnav.sim.maps import occupancy_to_rects
 
 
 @pytest.mark.parametrize("kw", [
@@ -78,9 +78,9 @@ def test_deploy_subgoals_equal_the_simulator_provider(frame):
     point 1.5 m along it) moves a little, never by metres (a frame error would)."""
     from heightnav.deploy.controller import SubgoalProvider
     from heightnav.deploy.harness import world_of
+    from heightnav.maps.io import MAP_DIR, load_map
     from heightnav.policies.astar import AStarPurePursuit
     from heightnav.sim.env import BatchedNavEnv
-    from heightnav.sim.maps import MAP_DIR, load_map
 
     env = BatchedNavEnv("hallway", 1, autoreset=False)
     env.reset(seeds=[3])

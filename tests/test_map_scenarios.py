@@ -6,9 +6,9 @@ import yaml
 
 from heightnav.config import ConfigError, load_scenario
 from heightnav.deploy.observer import DeployObserver
+from heightnav.maps.io import MAP_DIR, load_map, occupancy_to_rects, save_map
 from heightnav.sim.env import BatchedNavEnv
 from heightnav.sim.geometry import obstacle_distance
-from heightnav.sim.maps import MAP_DIR, load_map, occupancy_to_rects, save_map
 
 
 def _inside(points, boxes, tol=1e-9):
@@ -152,6 +152,29 @@ def test_unreachable_goal_distance_is_a_config_error(tmp_path):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match="robot.goal_dist_min"):
         load_scenario(path)
+
+
+def test_a_map_scenarios_arena_is_derived_once_and_never_silently_replaced():
+    from heightnav.config import ScenarioConfig
+
+    cfg = load_scenario("lounge")
+    assert cfg.world.arena_size == cfg.map_layout().arena_size
+    with pytest.raises(ConfigError, match="world.arena_size.*cannot be overridden"):
+        load_scenario("lounge", ["world.arena_size=30"])
+    data = cfg.to_dict()
+    data["world"]["arena_size"] = 30.0  # a stored config that disagrees with its map
+    with pytest.raises(ConfigError, match="world.arena_size=30.0.*map"):
+        ScenarioConfig.from_dict(data)
+    # validation checks, it does not write: a validated config round-trips unchanged
+    assert ScenarioConfig.from_dict(cfg.to_dict()).to_dict() == cfg.to_dict()
+
+
+def test_an_env_checks_a_config_changed_after_its_validation():
+    cfg = load_scenario("train")
+    BatchedNavEnv(cfg, 1)  # unchanged since load: copied, not checked again
+    cfg.humans.count_max = 10**6
+    with pytest.raises(ConfigError, match="humans.count_max"):
+        BatchedNavEnv(cfg, 1)
 
 
 def test_atrium_loads_and_every_region_is_reachable_from_every_other():

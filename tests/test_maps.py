@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from heightnav.sim.geometry import rect_signed_distance
-from heightnav.sim.maps import (
+from heightnav.maps.io import (
     MapError,
     OccupancyMap,
     clean_occupancy,
@@ -12,6 +11,7 @@ from heightnav.sim.maps import (
     occupancy_to_rects,
     save_map,
 )
+from heightnav.sim.geometry import rect_signed_distance
 
 
 def _hallway(rows=40, cols=60):

@@ -175,7 +175,7 @@ def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
 def test_node_loads_a_map_by_name_and_plans_subgoals_on_it():
     """``--map hallway``: the node's obstacles are the map file's rectangles (map frame)
     and a sub-goal-steered policy gets its A* planner on that map."""
-    from heightnav.sim.maps import MAP_DIR, load_map, occupancy_to_rects
+    from heightnav.maps.io import MAP_DIR, load_map, occupancy_to_rects
 
     os.environ["ROS_DOMAIN_ID"] = "92"
     rclpy.init()

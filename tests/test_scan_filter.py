@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from heightnav.deploy.scan_filter import MapReturnFilter, sensor_pose
-from heightnav.sim.maps import OccupancyMap, load_map, save_map
+from heightnav.maps.io import OccupancyMap, load_map, save_map
 
 RES = 0.05
 PERSON = (1.5, 0.0, 0.25)  # a person (x, y, radius) 0.5 m in front of the inner wall

@@ -352,13 +352,16 @@ class ScenarioConfig:
 
     def map_layout(self):
         """The map's obstacles and regions in the simulator frame
-        (:func:`heightnav.sim.maps.scenario_layout`)."""
-        from .sim.maps import scenario_layout
+        (:func:`heightnav.maps.layout.scenario_layout`)."""
+        from .maps.layout import scenario_layout
 
         return scenario_layout(self)
 
     def validate(self) -> ScenarioConfig:
         _validate(self)
+        # what was checked: load_scenario copies a config unchanged since (an env's copy
+        # of the caller's) without checking it again
+        self._validated_as = self.to_dict()
         return self
 
     @classmethod
@@ -569,6 +572,10 @@ def load_scenario(
     base_dir: Path | None = None
     if isinstance(name_or_path, ScenarioConfig):
         data = name_or_path.to_dict()
+        if not overrides and getattr(name_or_path, "_validated_as", None) == data:
+            copy = _from_dict(ScenarioConfig, data, "")
+            copy._validated_as = copy.to_dict()
+            return copy
     else:  # a name or a path
         path = Path(name_or_path)
         if not path.suffix:
@@ -594,6 +601,11 @@ def load_scenario(
         resolved = resolve_map_file(cfg.map.file, base_dir)
         # shipped maps stay a bare name, so saved configs work on any machine
         cfg.map.file = resolved.stem if resolved.parent == MAP_DIR else str(resolved)
+        if "world.arena_size" in _override_keys(overrides):
+            raise ConfigError(f"world.arena_size: a map scenario's arena is its map's "
+                              f"(map.file={cfg.map.file!r}); it cannot be overridden")
+        # the one place a map scenario's arena is derived (validation only checks it)
+        cfg.world.arena_size = _map_arena_size_checked(cfg)
     return cfg.validate()
 
 
@@ -749,18 +761,29 @@ def _validate(cfg: ScenarioConfig) -> None:
            f"more humans than can be placed in a {w.arena_size} m arena")
 
 
-def _validate_map(cfg: ScenarioConfig) -> None:
-    """Load the map (cached), derive the arena from it, check the regions."""
-    from .maps.io import MapError, resolve_map_file
+def _map_arena_size_checked(cfg: ScenarioConfig) -> float:
+    """The side of the scenario's map padded to a square (the map is read once and
+    cached), or a ConfigError naming ``map.file``."""
+    from .maps.io import MapError, resolve_map_file, shipped_maps
+    from .maps.layout import map_arena_size
 
     m = cfg.map
-    path = resolve_map_file(m.file)
-    if not path.exists():
-        from .maps.io import shipped_maps
-
+    if not resolve_map_file(m.file).exists():
         raise ConfigError(f"map.file={m.file!r}: no such map file (shipped maps: "
                           f"{', '.join(shipped_maps())})")
     _check(m.min_blob_cells >= 0, "map.min_blob_cells", m.min_blob_cells, "must be >= 0")
+    try:
+        return map_arena_size(m.file, m.min_blob_cells)
+    except MapError as err:
+        raise ConfigError(f"map.file={m.file!r}: {err}") from None
+
+
+def _validate_map(cfg: ScenarioConfig) -> None:
+    """Check the arena and the regions against the map."""
+    m = cfg.map
+    side = _map_arena_size_checked(cfg)
+    _check(cfg.world.arena_size == side, "world.arena_size", cfg.world.arena_size,
+           f"a map scenario's arena is its map's ({side} m, derived by load_scenario)")
     for key in ("robot_start_regions", "robot_goal_regions", "human_regions"):
         for i, box in enumerate(getattr(m, key)):
             name = f"map.{key}[{i}]"
@@ -769,11 +792,7 @@ def _validate_map(cfg: ScenarioConfig) -> None:
             _check(box[0] < box[2] and box[1] < box[3], name, box, "min >= max")
     _check(bool(m.robot_goal_regions) <= bool(m.robot_start_regions), "map.robot_goal_regions",
            m.robot_goal_regions, "goal regions need map.robot_start_regions too")
-    try:
-        layout = cfg.map_layout()
-    except MapError as err:
-        raise ConfigError(f"map.file={m.file!r}: {err}") from None
-    cfg.world.arena_size = float(layout.arena_size)
+    layout = cfg.map_layout()
     half = layout.arena_size / 2
     for key, boxes in (("robot_start_regions", layout.robot_start),
                        ("robot_goal_regions", layout.robot_goal),

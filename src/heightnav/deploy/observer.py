@@ -3,7 +3,7 @@
 On the robot the inputs are a localized pose on a pre-built map, the velocity command
 being executed, a goal and people detections (positions, e.g. DR-SPAAM's PoseArray).
 :class:`DeployObserver` writes them into a one-env simulator state whose obstacles are
-the map's rectangles (:mod:`heightnav.sim.maps`) and runs ``sim.sensors.observe`` on
+the map's rectangles (:mod:`heightnav.maps.layout`) and runs ``sim.sensors.observe`` on
 it: the same raycaster ("artificial point cloud" from the map at the pose), the same
 frames, sorting, padding and mask as in training. The detector has already decided who
 is visible, so occlusion is off; the policy's field of view and range limits still

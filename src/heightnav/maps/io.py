@@ -8,7 +8,7 @@ nav2_map_server / map_saver. :func:`load_map` reads it into an occupancy grid;
 axis-aligned rectangles, the obstacle form the simulator's collision test, raycaster and
 ORCA polygons use (``(cx, cy, half_w, half_h, angle)`` rows). This module lives beside
 the map data and depends on numpy, yaml and imageio only; the layout of map-based
-scenarios in the simulator frame is :mod:`heightnav.sim.maps`.
+scenarios in the simulator frame is :mod:`heightnav.maps.layout`.
 """
 
 from __future__ import annotations

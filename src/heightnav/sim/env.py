@@ -23,10 +23,10 @@ from numba import njit
 
 from .._numba_cache import notice_first_compile
 from ..config import ScenarioConfig, load_scenario
+from ..maps.layout import MapLayout
 from .actions import N_ACTIONS
 from .dynamics import step_dynamics
 from .geometry import ray_table
-from .maps import MapLayout
 from .rng import seed_state
 from .sensors import observe
 from .state import (

@@ -386,7 +386,7 @@ def observed_pose(S, b):
 @njit(cache=True)
 def reset_envs(S, P, L, mask, seeds, seed_rng):
     """Start a new episode in every env b with ``mask[b]`` from ``seeds[b]``; ``L`` is
-    the scenario's :class:`~heightnav.sim.maps.MapLayout` (empty for the random arena).
+    the scenario's :class:`~heightnav.maps.layout.MapLayout` (empty for the random arena).
 
     ``seed_rng`` holds the scrambled seeds (see :func:`heightnav.sim.rng.seed_state`).
     """

@@ -1,6 +1,7 @@
-"""The layout of map-based scenarios in the simulator frame: a map (read by
+"""The layout of a map-based scenario in the simulator frame: a map (read by
 :mod:`heightnav.maps.io`) padded to the square arena and centred, and its regions shifted
-with it. The map IO names are re-exported here for code written before the split.
+with it. It depends on the map alone and sits below the config, whose validation checks
+the scenario's regions against it and derives the arena's size from it.
 """
 
 from __future__ import annotations
@@ -10,20 +11,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..maps.io import (  # noqa: F401  (re-exported)
-    MAP_DIR,
-    MapError,
-    OccupancyMap,
-    clean_occupancy,
-    load_map,
-    occupancy_to_rects,
-    resolve_map_file,
-    save_map,
-    shipped_maps,
-)
+from .io import OccupancyMap, clean_occupancy, load_map, occupancy_to_rects, resolve_map_file
 
-# ---------------------------------------------------------------------------------------
-# map-based scenarios
 
 class MapLayout(NamedTuple):
     """The static part of a map-based scenario, in the simulator frame.
@@ -68,6 +57,11 @@ def _map_rects(path: str, min_blob_cells: int) -> tuple[np.ndarray, np.ndarray, 
 def _regions(rows: list[list[float]], offset: np.ndarray) -> np.ndarray:
     out = np.array(rows, np.float64).reshape(-1, 4)
     return out - np.concatenate([offset, offset])
+
+
+def map_arena_size(file: str, min_blob_cells: int = 0) -> float:
+    """Side (m) of the square arena a map is padded to."""
+    return float(_map_rects(str(resolve_map_file(file)), int(min_blob_cells))[2])
 
 
 def scenario_layout(cfg) -> MapLayout:
