@@ -175,19 +175,22 @@ def test_final_obs_of_an_ended_episode_carries_that_episodes_plan():
     """The truncation bootstrap values the ending episode: its final observation's
     waypoints and sub-goal come from the ending episode's path, not from the next
     episode the env has already reset to (the bug of issue 17)."""
-    from heightnav.policies.astar import PlannerInputs
+    from heightnav.policies.astar import PlannerObservations
 
-    env = BatchedNavEnv("hallway", 6, autoreset=True, overrides={"world.max_steps": 15})
-    extra = PlannerInputs(env, ("waypoints", "subgoal"), lookahead=1.5)
+    env = PlannerObservations(BatchedNavEnv("hallway", 6, autoreset=True,
+                                            overrides={"world.max_steps": 15}),
+                              ("waypoints", "subgoal"), lookahead=1.5)
     obs, _ = env.reset(seed=7)
-    obs = extra(obs)
+    shapes = env.observation_shapes()
+    assert set(obs) == set(shapes)  # the wrapper's shapes are what it returns
+    for k, (shape, dtype) in shapes.items():
+        assert obs[k].shape == (env.num_envs, *shape) and obs[k].dtype == dtype, k
     rng = np.random.default_rng(0)
     checked = 0
     for _ in range(40):
         before = {k: obs[k].copy() for k in ("waypoints", "subgoal")}
-        paths = [extra.follower.path(b).copy() for b in range(env.num_envs)]
+        paths = [env.inputs.follower.path(b).copy() for b in range(env.num_envs)]
         obs, _, _, _, info = env.step(rng.integers(0, 9, env.num_envs))
-        obs, info = extra.after_step(obs, info)
         for b in np.flatnonzero(info["done"]):
             final = info["final_obs"]
             np.testing.assert_array_equal(final["waypoints"][b], before["waypoints"][b])

@@ -121,11 +121,15 @@ def test_safety_rules(node):
 
 
 HALLWAY = shipped_checkpoint("height_hallway")
+ATRIUM = shipped_checkpoint("height_atrium")
 
 
 def _policy_file(kind, tmp_path):
     if kind == "train":
         return CKPT, "train"
+    if kind == "atrium":
+        # the Jackal: commands 3 steps late, acceleration-limited, a 110 degree camera
+        return ATRIUM, "atrium"
     pytest.importorskip("onnxruntime")
     pytest.importorskip("onnxscript")
     from heightnav.deploy.graph import export_graph
@@ -138,6 +142,8 @@ def _policy_file(kind, tmp_path):
     pytest.param("train", marks=needs_ckpt),
     pytest.param("hallway", marks=pytest.mark.skipif(HALLWAY is None,
                                                      reason="no shipped hallway checkpoint")),
+    pytest.param("atrium", marks=pytest.mark.skipif(ATRIUM is None,
+                                                    reason="no shipped atrium checkpoint")),
 ])
 def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
     policy, scenario = _policy_file(kind, tmp_path)

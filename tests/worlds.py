@@ -26,6 +26,8 @@ def custom_world(name, rects, start, goal, theta, human=None, static_human=False
                  "world.max_steps": max_steps, **sensor_overrides(name),
                  **(IDEAL_ROBOT if ideal_robot else {})}
     env = BatchedNavEnv("train", 1, overrides=overrides, autoreset=False)
+    # (not policies.spec.resolve: the world is edited by hand below, and the planner is
+    # bound to it after that by the caller)
     env.reset(seed=0)
     s = env.state
     if rects:

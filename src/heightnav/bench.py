@@ -89,12 +89,11 @@ def policy_inputs(net, scenario: str, batch: int, seed: int = 0) -> dict:
     pure-pursuit sub-goal the planners make for the networks that read them)."""
     import torch
 
-    from .policies.astar import PlannerInputs
+    from .policies.astar import PlannerObservations
     from .sim.env import BatchedNavEnv
 
     env = BatchedNavEnv(scenario, num_envs=batch, overrides={**ALL_SENSORS})
-    obs, _ = env.reset(seed=seed)
-    obs = PlannerInputs.for_policy(env, net)(obs)
+    obs, _ = PlannerObservations.for_policy(env, net).reset(seed=seed)
     return {k: torch.from_numpy(np.ascontiguousarray(obs[k])) for k in net.obs_keys}
 
 
@@ -179,16 +178,16 @@ def bench_policy(scenario: str = "train", batch_sizes: list[int] | None = None,
 def bench_planners(scenario: str = "train", batch: int = 64, steps: int = 200,
                    names: list[str] | None = None) -> dict[str, float]:
     """Median planner cost per env-step (the planner call only) at batch ``batch``."""
-    from .policies import PLANNERS, make, sensor_overrides
-    from .sim.env import BatchedNavEnv
+    from .policies import PLANNERS
+    from .policies.spec import resolve
 
     names = names or [n for n in PLANNERS if n != "goal_seeker"]
     print(f"heightnav bench planners: scenario {scenario!r}, B={batch}, median over {steps} "
           "batch steps of the planner call (simulator step not included)")
     results = {}
     for name in names:
-        env = BatchedNavEnv(scenario, batch, overrides=sensor_overrides(name))
-        planner = make(name, env)
+        resolved = resolve(name, scenario, num_envs=batch, autoreset=True)
+        env, planner = resolved.env, resolved.policy
         obs, _ = env.reset(seed=0)
         times = []
         for k in range(steps + 5):

@@ -69,13 +69,12 @@ def run_episodes(
     if not seeds:
         return []
     num_envs = max(1, min(int(num_envs), len(seeds)))
-    env = BatchedNavEnv(scenario, num_envs, overrides=overrides, autoreset=False)
-    extra = None
-    if hasattr(policy, "obs_keys") and isinstance(policy, torch.nn.Module):
-        from ..policies.astar import PlannerInputs
+    from ..policies.astar import PlannerObservations
 
+    env = BatchedNavEnv(scenario, num_envs, overrides=overrides, autoreset=False)
+    if hasattr(policy, "obs_keys") and isinstance(policy, torch.nn.Module):
         drive = NetworkDriver(policy, num_envs, deterministic, bf16)
-        extra = PlannerInputs.for_policy(env, policy)
+        env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
     else:
         if hasattr(policy, "bind"):
             policy.bind(env)  # map-based planners read the obstacles of this env
@@ -88,8 +87,6 @@ def run_episodes(
     current = np.array(queue[:num_envs], np.int64)
     del queue[:num_envs]
     obs, _ = env.reset(seeds=current)
-    if extra is not None:
-        obs = extra(obs)
     shortest: dict[int, float] = {}
     grid = None
     if shortest_paths:
@@ -121,8 +118,6 @@ def run_episodes(
             done = term | trunc
             start = done.copy()
             if not done.any():
-                if extra is not None:
-                    obs = extra(obs)
                 continue
             for rec in info["episodes"]:
                 if rec["seed"] in wanted and rec["seed"] not in records:
@@ -139,8 +134,6 @@ def run_episodes(
                     filler += 1
             obs = env.reset_envs(done, current)
             plan_new(np.flatnonzero(done))
-            if extra is not None:
-                obs = extra(obs)
     except KeyboardInterrupt:
         if not allow_interrupt:
             raise

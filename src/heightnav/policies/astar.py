@@ -361,3 +361,52 @@ class PlannerInputs:
         (0.8 m, DRL-VO's, for networks without one)."""
         return cls(env, tuple(getattr(policy, "obs_keys", ())),
                    getattr(policy, "subgoal_lookahead", 0.0) or 0.8)
+
+
+class PlannerObservations:
+    """A :class:`~heightnav.sim.env.BatchedNavEnv` whose observations carry the planner
+    inputs a policy reads: ``reset``, ``reset_envs`` and ``step`` return them, the
+    ``final_obs`` of ended episodes carries each ending episode's own (see
+    :meth:`PlannerInputs.after_step`), and :meth:`observation_shapes` lists them. Every
+    other attribute is the wrapped env's (``state``, ``cfg``, ``num_envs``, ...).
+    """
+
+    def __init__(self, env: Any, keys: tuple[str, ...] = (), lookahead: float = 0.8) -> None:
+        self.env = env
+        self.inputs = PlannerInputs(env, keys, lookahead)
+
+    @classmethod
+    def for_policy(cls, env: Any, policy: Any) -> PlannerObservations:
+        """The wrapper with the inputs ``policy`` reads (none for planners)."""
+        wrapper = cls(env)
+        wrapper.inputs = PlannerInputs.for_policy(env, policy)
+        return wrapper
+
+    def __getattr__(self, name: str) -> Any:
+        if name in ("env", "inputs"):  # not set yet (e.g. while unpickling)
+            raise AttributeError(name)
+        return getattr(self.env, name)
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return self.inputs.keys
+
+    def observation_shapes(self) -> dict[str, tuple[tuple[int, ...], Any]]:
+        """The env's observation shapes plus those of the planner keys."""
+        from ..sim.env import observation_shapes
+
+        shapes = dict(observation_shapes(self.env.cfg))
+        shapes.update({k: PLANNER_SHAPES[k] for k in self.keys})
+        return shapes
+
+    def reset(self, *args: Any, **kwargs: Any) -> tuple[dict[str, np.ndarray], dict]:
+        obs, info = self.env.reset(*args, **kwargs)
+        return self.inputs(obs), info
+
+    def reset_envs(self, mask: np.ndarray, seeds: np.ndarray) -> dict[str, np.ndarray]:
+        return self.inputs(self.env.reset_envs(mask, seeds))
+
+    def step(self, actions: np.ndarray) -> tuple:
+        obs, reward, term, trunc, info = self.env.step(actions)
+        obs, info = self.inputs.after_step(obs, info)
+        return obs, reward, term, trunc, info

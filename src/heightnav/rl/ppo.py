@@ -34,10 +34,10 @@ from ..config import ScenarioConfig, load_scenario
 from ..eval.metrics import summarize
 from ..eval.runner import run_episodes
 from ..policies import make, sensor_overrides
-from ..policies.astar import PLANNER_SHAPES, PlannerInputs
+from ..policies.astar import PlannerObservations
 from ..policies.base import RecurrentActorCritic
 from ..seeds import TRAIN_SEED_STRIDE, VALIDATION_SEED_BASE, WORKER_SEED_STRIDE
-from ..sim.env import BatchedNavEnv, observation_shapes
+from ..sim.env import BatchedNavEnv
 from ..sim.state import REWARD_TERMS
 from . import hardware
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
@@ -209,12 +209,12 @@ class Trainer:
             self._load_init(init)
         if ckpt is not None:
             self._restore(ckpt)
-        self.env = BatchedNavEnv(self.scenario, self.local_envs, autoreset=True)
-        # A* waypoints / pure-pursuit sub-goals for the networks that read them
-        self.planner_inputs = PlannerInputs.for_policy(self.env, self.net)
+        # observations with the A* waypoints / pure-pursuit sub-goals the network reads;
+        # final_obs of a truncated episode carries its own (for the bootstrap below)
+        self.env = PlannerObservations.for_policy(
+            BatchedNavEnv(self.scenario, self.local_envs, autoreset=True), self.net)
         keys = self.net.obs_keys
-        shapes = {k: v for k, v in observation_shapes(self.scenario).items() if k in keys}
-        shapes.update({k: v for k, v in PLANNER_SHAPES.items() if k in keys})
+        shapes = {k: v for k, v in self.env.observation_shapes().items() if k in keys}
         self.buffer = RolloutBuffer(shapes, cfg.rollout_steps, self.local_envs,
                                     self.net.hidden_size, self.device)
         if bf16 is None and ckpt is not None and cfg.bf16 == "auto" and \
@@ -454,7 +454,7 @@ class Trainer:
         self.next_seed += self.local_envs
         obs, _ = self.env.reset(seeds=seeds)
         # the env hands later episodes the next seeds after these
-        return self.planner_inputs(obs)
+        return obs
 
     def _tensors(self, obs: dict[str, np.ndarray], idx: np.ndarray | None = None
                  ) -> dict[str, torch.Tensor]:
@@ -486,8 +486,6 @@ class Trainer:
             buf.values[t] = out.value.float()
             state = out.state
             obs, reward, term, trunc, info = self.env.step(actions.cpu().numpy())
-            # final_obs gets the ending episodes' own planner inputs (bootstrap below)
-            obs, info = self.planner_inputs.after_step(obs, info)
             done = term | trunc
             ep_return += reward
             ep_terms += np.stack([info["reward_terms"][n] for n in REWARD_TERMS], axis=1)

@@ -67,19 +67,17 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
     if env.num_envs != 1:
         raise ValueError("play_episode needs a BatchedNavEnv with num_envs=1")
     env.autoreset = False
-    obs, _ = env.reset(seeds=[seed])
     driver = None
-    extra = None
     is_network = hasattr(policy, "obs_keys") and hasattr(policy, "initial_state")
     if is_network:
         from ..eval.runner import NetworkDriver
-        from ..policies.astar import PlannerInputs
+        from ..policies.astar import PlannerObservations
 
         driver = NetworkDriver(policy, 1, deterministic=True)
-        extra = PlannerInputs.for_policy(env, policy)
-        obs = extra(obs)
+        env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
     elif hasattr(policy, "bind"):
         policy.bind(env)
+    obs, _ = env.reset(seeds=[seed])
     limit = max_steps or env.cfg.world.max_steps
     start = np.ones(1, np.bool_)
     record: dict[str, Any] = {}
@@ -101,8 +99,6 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
         view.reward_terms = {name: float(v[0]) for name, v in info["reward_terms"].items()}
         if on_reward is not None:
             on_reward(view)
-        if extra is not None:
-            obs = extra(obs)
         start[:] = False
         if info["episodes"]:  # autoreset is off: obs is the ending episode's last one
             record = info["episodes"][0]
