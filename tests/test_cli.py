@@ -1,4 +1,5 @@
 import imageio.v2 as imageio
+import numpy as np
 
 from heightnav.cli import main
 
@@ -32,4 +33,48 @@ def test_render_networks_with_attention_side_by_side(tmp_path, capsys):
     one, two = imageio.imread(single), imageio.imread(both)
     assert two.shape[1] == 2 * one.shape[1] and two.shape[0] == one.shape[0]
     assert main(["render", "--policy", "nope.pt", "--out", str(both)]) == 2
-    assert "neither a registered policy" in capsys.readouterr().err
+    assert "not a planner" in capsys.readouterr().err
+
+
+def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_accident():
+    import pytest
+    import torch
+
+    from heightnav.policies.spec import resolve
+    from heightnav.rl.checkpoint import load_policy, shipped_checkpoint, shipped_names
+
+    assert {"height", "height_hallway"} <= set(shipped_names())
+    shipped = resolve("height", "train")
+    stored, _ = load_policy(shipped_checkpoint("height"))
+    for (name, p), q in zip(shipped.policy.state_dict().items(),
+                            stored.state_dict().values(), strict=True):
+        assert torch.equal(p, q), name  # the package's weights, not a fresh network
+    assert shipped.label == "height"
+    fresh = resolve("untrained:height", "train")
+    assert fresh.label == "height (untrained)"
+    assert not torch.equal(next(iter(fresh.policy.parameters())),
+                           next(iter(shipped.policy.parameters())))
+    with pytest.raises(FileNotFoundError, match="untrained:homogat"):
+        resolve("homogat", "train")  # no homogat ships: say so, offer the explicit form
+    with pytest.raises(ValueError, match="not a network"):
+        resolve("untrained:dwa", "train")
+    assert resolve("dwa", "train").label == "dwa"
+
+
+def test_every_shipped_model_loads_and_drives_a_seeded_episode_on_its_scenario():
+    from heightnav.policies.spec import resolve
+    from heightnav.rl.checkpoint import load_checkpoint, shipped_names
+    from heightnav.viz.recording import play_episode
+
+    for name in shipped_names():
+        scenario = load_checkpoint(name)["scenario"]["name"]
+        r = resolve(name, scenario)
+        paths = []
+        for seed in (0, 0, 1):
+            path = []
+            play_episode(r.env, r.policy, seed, max_steps=40,
+                         on_step=lambda v, path=path: path.append(v.env.state.pos[0, -1].copy()))
+            paths.append(np.array(path))
+        np.testing.assert_array_equal(paths[0], paths[1])  # same seed, same episode
+        assert not np.array_equal(paths[0][0], paths[2][0]), name  # another seed, another
+        assert np.linalg.norm(paths[0][-1] - paths[0][0]) > 0.3, name  # it drives

@@ -7,6 +7,9 @@ import json
 import sys
 from pathlib import Path
 
+POLICY_SPEC = ("a planner, a shipped model (height, height_hallway, ...), "
+               "untrained:<network>, or a checkpoint file")
+
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     from .rl.checkpoint import shipped_checkpoint
@@ -14,11 +17,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     spec = args.policy
     if spec is None:
-        ckpt = shipped_checkpoint("height")
-        spec = str(ckpt) if ckpt is not None else "goal_seeker"
+        spec = "height" if shipped_checkpoint("height") is not None else "goal_seeker"
     policy, env, name = _policy_and_env(spec, args.scenario, None)
-    what = ("the trained HEIGHT policy shipped with heightnav" if spec.endswith(".pt")
-            else f"policy {name}")
+    what = ("the trained HEIGHT policy shipped with heightnav" if spec == "height"
+            else f"policy {spec}")
     print(f"heightnav demo: scenario {env.cfg.name!r}, seed {args.seed}, {what}")
     frames, record = record_episode(env, policy, args.seed, title=name)
     out = save_frames(frames, args.out)
@@ -334,14 +336,15 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--out", default="heightnav_demo.gif")
     d.add_argument("--policy", default=None,
-                   help="policy name or checkpoint (default: the shipped HEIGHT checkpoint)")
+                   help="a planner, a shipped model or a checkpoint (default: height, the "
+                        "shipped HEIGHT)")
     d.set_defaults(func=_cmd_demo)
 
     r = sub.add_parser("render", help="render one seeded episode (.gif, .mp4, .png strip)")
     r.add_argument("--scenario", default="train", help="shipped name or YAML path")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--policy", default="goal_seeker",
-                   help="registered name or checkpoint; several, comma-separated, side by side")
+                   help=f"{POLICY_SPEC}; several, comma-separated, side by side")
     r.add_argument("--out", default="episode.gif")
     r.add_argument("--fps", type=int, default=10)
     r.add_argument("--max-steps", type=int, default=None)
@@ -355,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="an eval results JSON (its episodes replayed by seed) or a "
                         "training run folder (its latest checkpoint)")
     v.add_argument("--policy", default=None,
-                   help="registered name or checkpoint; several, comma-separated")
+                   help=f"{POLICY_SPEC}; several, comma-separated")
     v.add_argument("--scenario", default=None, help="with --policy or a run folder "
                    "(default: train, or the run's own scenario)")
     v.add_argument("--seeds", default="0-9", help="with --policy or a run folder: "
@@ -390,7 +393,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(func=_cmd_train)
 
     e = sub.add_parser("eval", help="evaluate a policy or checkpoint on held-out test seeds")
-    e.add_argument("--policy", default=None, help="registered policy name or checkpoint path")
+    e.add_argument("--policy", default=None, help=POLICY_SPEC)
     e.add_argument("--checkpoints", default=None, metavar="RUN_DIR",
                    help="pick the best of the run's last checkpoints (validation seeds)")
     e.add_argument("--last", type=int, default=5, help="with --checkpoints: how many")

@@ -1,5 +1,6 @@
-"""One way from a policy spec to a policy on its scenario: a registered planner or
-network name, or a checkpoint file, resolved once (a checkpoint is read once) with the
+"""One way from a policy spec to a policy on its scenario: a planner's name, a shipped
+model's name (``height``: the trained model in the package), ``untrained:<network>``, or
+a checkpoint file, resolved once (a checkpoint is read once) with the
 policy's sensor overrides applied to the scenario. The CLI, evaluation, the viewer and
 video rendering all go through :func:`resolve`.
 """
@@ -12,6 +13,9 @@ from typing import Any
 
 from ..config import ScenarioConfig, load_scenario
 
+UNTRAINED = "untrained:"
+"""Prefix of a spec for a randomly initialised network (``untrained:height``)."""
+
 
 @dataclass
 class ResolvedPolicy:
@@ -22,7 +26,8 @@ class ResolvedPolicy:
     name: str
     """The registered name (a checkpoint's network)."""
     label: str
-    """How results name it: ``dwa``, ``height (untrained)``, ``height:<path>``."""
+    """How results name it: ``dwa``, ``height`` (the shipped model), ``height:<path>``,
+    ``height (untrained)``."""
     scenario: ScenarioConfig
     """The scenario as the policy sees it (its sensor overrides applied)."""
 
@@ -32,20 +37,34 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
             autoreset: bool = False) -> ResolvedPolicy:
     """The policy named by ``spec`` on ``scenario`` (with ``overrides`` first, then the
     policy's sensor overrides), and an env of it."""
+    from ..rl.checkpoint import load_checkpoint, shipped_checkpoint, shipped_names
     from ..sim.env import BatchedNavEnv
     from . import NETWORKS, PLANNERS, make, sensor_overrides
 
     data = None
-    if spec in NETWORKS or spec in PLANNERS:
+    untrained = spec.startswith(UNTRAINED)
+    shipped = None if untrained or spec in PLANNERS else shipped_checkpoint(spec)
+    if untrained:
+        name = spec[len(UNTRAINED):]
+        if name not in NETWORKS:
+            raise ValueError(f"policy {spec!r}: {name!r} is not a network "
+                             f"({', '.join(NETWORKS)})")
+    elif spec in PLANNERS:
         name = spec
-    elif Path(spec).exists():
-        from ..rl.checkpoint import load_checkpoint
-
-        data = load_checkpoint(spec)
+    elif shipped is not None or Path(spec).exists():
+        # a shipped model by name (height, height_hallway, ...) or a checkpoint file
+        data = load_checkpoint(shipped or spec)
         name = data["config"]["policy"]
+    elif spec in NETWORKS:
+        # a network name with no trained model: never an untrained network by accident
+        raise FileNotFoundError(
+            f"policy {spec!r}: no trained {spec} ships with heightnav (shipped: "
+            f"{', '.join(shipped_names())}); pass a checkpoint file, or "
+            f"{UNTRAINED}{spec} for the randomly initialised network")
     else:
-        raise FileNotFoundError(f"policy {spec!r}: neither a registered policy "
-                                f"({', '.join([*NETWORKS, *PLANNERS])}) nor a checkpoint")
+        raise FileNotFoundError(
+            f"policy {spec!r}: not a planner ({', '.join(PLANNERS)}), a shipped model "
+            f"({', '.join(shipped_names())}), {UNTRAINED}<network> or a checkpoint file")
     if isinstance(overrides, dict):
         overrides = [f"{k}={v}" for k, v in overrides.items()]
     extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
@@ -54,9 +73,9 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     if data is not None:
         from ..rl.checkpoint import network_from_checkpoint
 
-        policy = network_from_checkpoint(data, spec)[0]
-        label = f"{name}:{spec}"
-    elif name in NETWORKS:
+        policy = network_from_checkpoint(data, str(shipped or spec))[0]
+        label = spec if shipped is not None else f"{name}:{spec}"
+    elif untrained:
         policy, label = make(name, scenario=cfg).eval(), f"{name} (untrained)"
     else:
         policy, label = make(name, env), name

@@ -42,7 +42,10 @@ def save_checkpoint(data: dict[str, Any], path: str | Path) -> Path:
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    path = Path(path)
+    """A checkpoint's contents: from a file, a run folder (its latest) or the name of a
+    model shipped in the package (``height``)."""
+    shipped = None if Path(path).exists() else shipped_checkpoint(str(path))
+    path = Path(shipped or path)
     if path.is_dir():
         latest = path / "checkpoints" / "latest.pt"
         if not latest.exists():
@@ -96,7 +99,17 @@ def strip_checkpoint(src: str | Path, dst: str | Path) -> Path:
     return save_checkpoint(keep, dst)
 
 
+SHIPPED_DIR = Path(__file__).resolve().parent.parent / "models"
+
+
 def shipped_checkpoint(name: str = "height") -> Path | None:
     """The trained checkpoint shipped inside the package, if any."""
-    path = Path(__file__).resolve().parent.parent / "models" / f"{name}.pt"
+    if not name or "/" in name or "\\" in name or name.startswith("."):
+        return None  # a path, not a name
+    path = SHIPPED_DIR / f"{name}.pt"
     return path if path.exists() else None
+
+
+def shipped_names() -> list[str]:
+    """Names of the trained models shipped in the package (``--policy NAME``)."""
+    return sorted(p.stem for p in SHIPPED_DIR.glob("*.pt"))
