@@ -42,6 +42,27 @@ class WorldConfig:
 
 
 @dataclass
+class SocialForceConfig:
+    """Social-force humans (``heightnav.sim.social_force``): Helbing and Molnar's values
+    (Phys. Rev. E 51, 4282, 1995: V0 = 2.1 m^2/s^2, sigma = 0.3 m, U0 = 10 m^2/s^2,
+    R = 0.2 m, tau = 0.5 s, c = 0.5) in the circular, exponential-force form of Helbing,
+    Farkas and Vicsek (2000), per unit mass: strength = V0 / sigma, range = sigma."""
+
+    relaxation_time: float = 0.5
+    """tau (s): how fast a human returns to its preferred velocity."""
+    agent_strength: float = 7.0
+    """A (m/s^2): repulsion from another agent whose body touches this one's."""
+    agent_range: float = 0.3
+    """B (m): the distance over which that repulsion falls by e."""
+    anisotropy: float = 0.5
+    """lambda in [0, 1]: the weight of an agent straight behind (1: as much as ahead)."""
+    obstacle_strength: float = 50.0
+    """Repulsion (m/s^2) from an obstacle or wall touching the body (U0 / R)."""
+    obstacle_range: float = 0.2
+    """Its decay distance (m)."""
+
+
+@dataclass
 class HumanConfig:
     count_min: int = 5
     """Minimum number of humans in an episode: dynamic + static, or dynamic only when
@@ -115,6 +136,11 @@ class HumanConfig:
     authors' Jackal: 0.4 (branch ``jackal``, ``crowd_sim.py`` near lines 1101-1117; their
     visibility is the camera's ray test, here the field of view and range without
     occlusion). 0: off."""
+    social_force_fraction: float = 0.0
+    """Probability that a dynamic human walks by the social force model instead of ORCA
+    (drawn per human at reset; 0: everyone ORCA, as in the paper)."""
+    social_force: SocialForceConfig = field(default_factory=SocialForceConfig)
+    """Parameters of the social-force humans."""
 
 
 @dataclass
@@ -706,6 +732,17 @@ def _validate(cfg: ScenarioConfig) -> None:
            "must be 'inside' or 'corner'")
     _check(len(o.corner_range) == 2 and o.corner_range[0] < o.corner_range[1],
            "obstacles.corner_range", o.corner_range, "expected [low, high] with low < high")
+    _check(0.0 <= h.social_force_fraction <= 1.0, "humans.social_force_fraction",
+           h.social_force_fraction, "must be in [0, 1]")
+    sf = h.social_force
+    for key in ("relaxation_time", "agent_range", "obstacle_range"):
+        _check(getattr(sf, key) > 0, f"humans.social_force.{key}", getattr(sf, key),
+               "must be > 0")
+    for key in ("agent_strength", "obstacle_strength"):
+        _check(getattr(sf, key) >= 0, f"humans.social_force.{key}", getattr(sf, key),
+               "must be >= 0")
+    _check(0.0 <= sf.anisotropy <= 1.0, "humans.social_force.anisotropy", sf.anisotropy,
+           "must be in [0, 1]")
     _check(0.0 <= h.reactive_fraction <= 1.0, "humans.reactive_fraction", h.reactive_fraction,
            "must be in [0, 1]")
     _check(h.stuck_window >= 1, "humans.stuck_window", h.stuck_window, "must be >= 1")

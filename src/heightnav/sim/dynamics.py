@@ -28,6 +28,7 @@ from .jit import leaf
 from .orca import orca_batch
 from .rng import normal
 from .sensors import within_detection
+from .social_force import social_force_batch
 from .state import (
     COLLISION_HUMAN,
     COLLISION_OBSTACLE,
@@ -137,6 +138,8 @@ def step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated):
     orca_batch(S.pos, S.vel, S.pref, S.radius, S.max_speed, S.active, S.compute, S.ignore,
                S.verts, S.nxt, S.prv, S.vdir, S.convex, S.n_verts, P.time_step,
                P.neighbor_dist, P.max_neighbors, P.time_horizon, P.time_horizon_obst, new_vel)
+    if P.sf_fraction > 0.0:
+        social_force_batch(S, P, new_vel)
     _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated)
 
 

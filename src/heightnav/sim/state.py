@@ -52,6 +52,13 @@ class Params(NamedTuple):
     speed_min: float
     speed_max: float
     reactive_fraction: float
+    sf_fraction: float
+    sf_relaxation_time: float
+    sf_agent_strength: float
+    sf_agent_range: float
+    sf_anisotropy: float
+    sf_obstacle_strength: float
+    sf_obstacle_range: float
     circle_radius: float
     circle_noise: float
     goal_tolerance: float
@@ -138,6 +145,12 @@ def make_params(cfg: ScenarioConfig) -> Params:
         human_min=h.count_min, human_max=h.count_max, static_min=h.static_min,
         static_max=h.static_max, human_radius=h.radius, speed_min=h.pref_speed_min,
         speed_max=h.pref_speed_max, reactive_fraction=h.reactive_fraction,
+        sf_fraction=h.social_force_fraction,
+        sf_relaxation_time=h.social_force.relaxation_time,
+        sf_agent_strength=h.social_force.agent_strength,
+        sf_agent_range=h.social_force.agent_range, sf_anisotropy=h.social_force.anisotropy,
+        sf_obstacle_strength=h.social_force.obstacle_strength,
+        sf_obstacle_range=h.social_force.obstacle_range,
         circle_radius=h.circle_radius, circle_noise=h.circle_noise,
         goal_tolerance=h.goal_tolerance, stuck_window=h.stuck_window,
         stuck_interval=h.stuck_check_interval, stuck_speed=h.stuck_speed,
@@ -189,6 +202,7 @@ class State(NamedTuple):
     ignore: np.ndarray  # (B, A, A) bool: agent i does not react to agent j
     goal: np.ndarray  # (B, A, 2) goals (robot goal at index H)
     reactive: np.ndarray  # (B, A) bool
+    social_force: np.ndarray  # (B, A) bool: walks by the social force model, not ORCA
     speed_hist: np.ndarray  # (B, H, W) recent speeds of humans
     # robot
     theta: np.ndarray  # (B,)
@@ -235,6 +249,7 @@ def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
         active=np.zeros((b, n_a), np.bool_), compute=np.zeros((b, n_a), np.bool_),
         ignore=np.zeros((b, n_a, n_a), np.bool_), goal=np.zeros((b, n_a, 2)),
         reactive=np.zeros((b, n_a), np.bool_),
+        social_force=np.zeros((b, n_a), np.bool_),
         speed_hist=np.zeros((b, n_h, cfg.humans.stuck_window)),
         theta=np.zeros(b), v=np.zeros(b), w=np.zeros(b),
         cmd_hist=np.zeros((b, cfg.robot.command_delay_steps + 1, 2)),

@@ -334,6 +334,8 @@ def _place_humans(S, P, L, b):
             S.compute[b, n] = True
             S.max_speed[b, n] = uniform_range(rng, b, P.speed_min, P.speed_max)
             S.reactive[b, n] = uniform(rng, b) < P.reactive_fraction
+            if P.sf_fraction > 0.0:  # drawn only then: ORCA-only episodes stay as they were
+                S.social_force[b, n] = uniform(rng, b) < P.sf_fraction
             if L.human_regions.shape[0] > 0:
                 random_human_goal(S, P, L, b, n)
             elif P.mirror_goal:
@@ -405,6 +407,7 @@ def reset_envs(S, P, L, mask, seeds, seed_rng):
         S.active[b] = False
         S.compute[b] = False
         S.reactive[b] = False
+        S.social_force[b] = False
         S.ignore[b] = False
         S.speed_hist[b] = 0.0
         S.rects[b] = 0.0
