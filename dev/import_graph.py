@@ -17,7 +17,8 @@ import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "heightnav"
-LAYERS = {"config": 0, "seeds": 0, "_numba_cache": 0, "_version": 0, "maps": -1, "sim": 2,
+LAYERS = {"config": 0, "seeds": 0, "_numba_cache": 0, "_version": 0, "maps": -1, "crowds": -1,
+          "sim": 2,
           "policies": 3, "rl": 4, "eval": 5, "viz": 6, "deploy": 6, "cli": 7, "sweep": 7,
           "bench": 7, "bench_reference": 7, "__init__": 7, "models": 0, "scenarios": 0}
 # modules whose layer differs from their package's: the metrics and the episode runner
