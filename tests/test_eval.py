@@ -64,7 +64,7 @@ def test_train_then_eval_a_checkpoint_from_the_cli(tmp_path, capsys):
     assert s["success_rate"] + s["collision_rate"] + s["timeout_rate"] == pytest.approx(1.0)
     # a bad checkpoint path is a clear error, not a traceback
     assert main(["eval", "--policy", str(tmp_path / "nope.pt"), "--episodes", "1"]) == 2
-    assert "neither a registered policy" in capsys.readouterr().err
+    assert "not a planner" in capsys.readouterr().err
 
 
 def test_report_marks_the_best_value_per_scenario(tmp_path):

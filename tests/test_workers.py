@@ -271,3 +271,23 @@ def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path, monkeypatch
                         lambda self: pytest.fail("a resumed run timed bf16 again"))
     resumed = Trainer(cfg, out, resume=True, progress=False)
     assert resumed.cfg.bf16 == "auto" and resumed.bf16 is True
+
+
+def test_a_helper_seen_dying_a_moment_after_its_sockets_close_is_still_reported(tmp_path):
+    """Rank 0's collective fails when a killed helper's sockets close, a moment before
+    its exit status can be read; the report waits for it (the CI run that printed gloo's
+    "Connection reset by peer" instead of the worker's exit)."""
+    from heightnav.rl.workers import Helpers
+
+    helpers = Helpers(2, {})
+    try:
+        helpers.procs.append(subprocess.Popen([sys.executable, "-c",
+                                               "import time, sys; time.sleep(0.5); sys.exit(3)"]))
+        assert helpers.failed() == []  # still running
+        assert helpers.failed(wait_s=10.0) == ["worker 1 exited with 3"]
+        slow = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+        helpers.procs[:] = [slow]
+        t0 = time.monotonic()
+        assert helpers.failed(wait_s=0.3) == [] and time.monotonic() - t0 < 5
+    finally:
+        helpers.stop(graceful=False)

@@ -361,7 +361,9 @@ class Trainer:
             # one process alone may save (its own run); a group whose collectives broke
             # cannot agree on a state: its last periodic checkpoint stands
             healthy = healthy and self.world == 1
-            failed = helpers.failed() if helpers is not None else []
+            # a broken collective: a helper died (give its exit a moment to show)
+            failed = helpers.failed(wait_s=0.0 if isinstance(err, KeyboardInterrupt)
+                                    else 5.0) if helpers is not None else []
             if failed and not isinstance(err, KeyboardInterrupt):
                 raise RuntimeError(f"training stopped: {'; '.join(failed)}; the last "
                                    f"checkpoint is {self.ckpt_dir / 'latest.pt'}") from err

@@ -103,8 +103,14 @@ class Helpers:
             time.sleep(0.05)
         return join_group(0, self.world, self.store)
 
-    def failed(self) -> list[str]:
-        """'worker R exited with CODE: its error' for each helper that died."""
+    def failed(self, wait_s: float = 0.0) -> list[str]:
+        """'worker R exited with CODE: its error' for each helper that died. With
+        ``wait_s``, wait up to that long for one to be seen dead: a killed helper's
+        sockets close (and rank 0's collective fails) a moment before its exit status
+        can be read."""
+        deadline = time.monotonic() + wait_s
+        while time.monotonic() < deadline and all(p.poll() is None for p in self.procs):
+            time.sleep(0.02)
         out = []
         for r, p in enumerate(self.procs, start=1):
             code = p.poll()
