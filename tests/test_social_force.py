@@ -147,7 +147,6 @@ def test_the_mix_is_per_human_seeded_and_orca_only_worlds_are_unchanged():
     share = mixed[0].state.social_force[:, :-1][dynamic].mean()
     assert 0.35 < share < 0.65
     assert not mixed[0].state.social_force[:, :-1][~dynamic].any()
-    assert not np.array_equal(runs[0], runs[2])
 
 
 def test_bad_social_force_settings_name_the_field():

@@ -371,16 +371,15 @@ class PlannerObservations:
     other attribute is the wrapped env's (``state``, ``cfg``, ``num_envs``, ...).
     """
 
-    def __init__(self, env: Any, keys: tuple[str, ...] = (), lookahead: float = 0.8) -> None:
+    def __init__(self, env: Any, keys: tuple[str, ...] = (), lookahead: float = 0.8,
+                 inputs: PlannerInputs | None = None) -> None:
         self.env = env
-        self.inputs = PlannerInputs(env, keys, lookahead)
+        self.inputs = inputs if inputs is not None else PlannerInputs(env, keys, lookahead)
 
     @classmethod
     def for_policy(cls, env: Any, policy: Any) -> PlannerObservations:
         """The wrapper with the inputs ``policy`` reads (none for planners)."""
-        wrapper = cls(env)
-        wrapper.inputs = PlannerInputs.for_policy(env, policy)
-        return wrapper
+        return cls(env, inputs=PlannerInputs.for_policy(env, policy))
 
     def __getattr__(self, name: str) -> Any:
         if name in ("env", "inputs"):  # not set yet (e.g. while unpickling)
