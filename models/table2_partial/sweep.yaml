@@ -1,0 +1,24 @@
+base: /work/main/src/heightnav/configs/height.yaml
+grid:
+  policy:
+  - height
+  - homogat
+  - dsrnn
+  - astar_cnn
+  - drl_vo
+  - height_no_attn
+  - height_rh
+  - height_hh
+  seed:
+  - 0
+  - 1
+  - 2
+  set:
+    total_steps:
+    - 20000000
+    policy_kwargs:
+    - {}
+eval:
+  scenarios: all
+  episodes: 500
+retries: 2
