@@ -197,3 +197,22 @@ def test_node_loads_a_map_by_name_and_plans_subgoals_on_it():
         n.destroy_node()
     finally:
         rclpy.shutdown()
+
+
+def test_a_shutdown_between_spins_ends_the_spin_as_a_shutdown():
+    """SIGTERM shuts the context down whenever it comes; a spin that starts after that
+    must end as a shutdown (the node then reports and exits cleanly), not as rclpy's
+    'failed to create timer' error (a CI run of the closed-loop test hit exactly that)."""
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+
+    from heightnav.deploy.ros_node import spin_until
+
+    rclpy.init()  # the default context, as the node's process has it
+    try:
+        node = Node("heightnav_spin_probe")
+        assert spin_until(node, lambda: True, 1.0)  # a live context spins
+    finally:
+        rclpy.shutdown()
+    with pytest.raises(ExternalShutdownException):
+        spin_until(node, lambda: False, 5.0)

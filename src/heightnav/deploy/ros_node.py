@@ -255,9 +255,23 @@ class PolicyNode(Node):
 
 
 def spin_until(node: Node, done, timeout_s: float) -> bool:
+    """Spin until ``done()`` or the timeout. A shutdown of the context (SIGTERM, Ctrl-C)
+    raises ``ExternalShutdownException`` however it falls between two spins: rclpy
+    reports one that lands between them as a failed timer creation instead."""
+    from rclpy.executors import ExternalShutdownException
+
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
+        if not rclpy.ok(context=node.context):
+            raise ExternalShutdownException()
+        try:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        except ExternalShutdownException:
+            raise
+        except Exception:
+            if not rclpy.ok(context=node.context):
+                raise ExternalShutdownException() from None
+            raise
         if done():
             return True
     return False
