@@ -58,10 +58,6 @@ class Recording:
         values, counts = np.unique(np.round(gaps, 6), return_counts=True)
         return float(values[np.argmax(counts)] / self.fps)
 
-    @property
-    def duration(self) -> float:
-        return float(self.times.max()) if len(self.frames) else 0.0
-
     def speeds(self) -> np.ndarray:
         """Speeds (m/s) between each person's consecutive rows one annotation step apart."""
         same = self.ped_ids[1:] == self.ped_ids[:-1]
