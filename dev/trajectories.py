@@ -47,12 +47,23 @@ def main() -> int:
         save_recording(eps, args.out)
         return 0
     a, b = load_recording(args.a)["episodes"], load_recording(args.b)["episodes"]
+
+    def key(e: dict) -> tuple:
+        return e["policy"], e["scenario"], e["seed"]
+
+    after = {key(e): e for e in b}
+    added = set(after) - {key(e) for e in a}
+    if added:  # a new planner or model: nothing to compare it with
+        print(f"{len(added)} episodes only in {args.b}: "
+              f"{sorted({k[0] for k in added})}")
     bad = 0
-    if len(a) != len(b):
-        print(f"{len(a)} episodes vs {len(b)}")
-        return 1
-    for x, y in zip(a, b, strict=True):
+    for x in a:
         name = f"{x['policy']} {x['scenario']} seed {x['seed']}"
+        y = after.get(key(x))
+        if y is None:
+            bad += 1
+            print(f"MISSING: {name}")
+            continue
         diff = [k for k in x["arrays"] if k not in y["arrays"] or
                 x["arrays"][k].shape != y["arrays"][k].shape or
                 not np.array_equal(x["arrays"][k], y["arrays"][k])]

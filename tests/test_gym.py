@@ -17,6 +17,16 @@ def test_check_env_passes():
     assert obs["point_cloud"].shape == (180,) and obs["humans"].shape == (11, 4)
 
 
+def test_check_env_passes_with_recorded_people():
+    env = gymnasium.make("heightnav/CrowdNav-v0", scenario="replay_hotel")
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert obs["humans"].shape == (17, 4)  # the most people in the arena at once
+    for _ in range(20):
+        obs, *_ = env.step(4)
+        assert env.observation_space.contains(obs)
+
+
 def test_single_env_ends_and_requires_reset():
     env = gymnasium.make("heightnav/CrowdNav-v0", scenario="train",
                          overrides={"world.max_steps": 3}).unwrapped

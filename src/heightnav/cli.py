@@ -317,7 +317,11 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     for name in scenario_names():
         cfg = load_scenario(name)
         where = f"map {cfg.map.file}" if cfg.map.file else f"{cfg.world.arena_size:g} m arena"
-        print(f"{name:18s} humans {cfg.humans.count_min}-{cfg.humans.count_max}  "
+        replay = cfg.humans.replay
+        people = (f"recorded {', '.join([*replay.scenes, *replay.files])} (up to "
+                  f"{cfg.human_capacity})" if replay.enabled else
+                  f"{cfg.humans.count_min}-{cfg.humans.count_max}")
+        print(f"{name:18s} humans {people}  "
               f"obstacles {cfg.obstacles.count_min}-{cfg.obstacles.count_max}  {where}  "
               f"detection {cfg.sensors.detection_fov:g} deg")
     if args.show:

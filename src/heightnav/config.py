@@ -63,6 +63,45 @@ class SocialForceConfig:
 
 
 @dataclass
+class ReplayConfig:
+    """Recorded crowds (``humans.replay``): people who walk exactly as a recording has
+    them (:mod:`heightnav.crowds`), instead of simulated humans. The arena is a virtual
+    square of ``world.arena_size`` around the middle of each recording (the median of
+    its positions); a person is in the episode while inside it, so people appear and
+    vanish at its walls as the recording has them walk in and out. Replayed people do
+    not react to anybody (they were filmed without a robot). An episode draws a scene,
+    a start time (the episode fits in the recording) and the robot's start and goal
+    (``robot.goal_dist_min..max`` apart) from its seed."""
+
+    scenes: list[str] = field(default_factory=list)
+    """Shipped recordings by name (``heightnav.crowds.shipped_scenes``: eth, hotel, univ,
+    univ3, zara1, zara2); each episode draws one of ``scenes`` and ``files`` uniformly.
+    Both empty: no replay (simulated humans)."""
+    files: dict[str, float] = field(default_factory=dict)
+    """Your own recordings: path (``frame ped_id x y`` rows, metres; relative to the
+    scenario file) -> frames per second of its frame numbers."""
+    playback_rate: float = 1.0
+    """Recorded seconds per simulated second: 1 plays people at their real speed, 0.5 at
+    half (every velocity halves, paths stay the same)."""
+    robot_path: str = "across"
+    """Direction of the robot's start-goal line: 'across' the scene's main walking
+    direction (the principal axis of its recorded velocities), 'along' it, or 'any'."""
+    path_offset: float = 2.0
+    """The start-goal line passes the arena's centre at up to this distance (m), drawn
+    uniformly, sideways of its direction."""
+    start_clearance: float = 0.3
+    """Nobody comes closer than this to the robot's start (m, between bodies) during its
+    first ``start_free_time`` seconds; a window and path where somebody does are redrawn
+    (up to ``robot.max_placement_tries`` times, then counted as robot_placement_failed)."""
+    start_free_time: float = 1.0
+    """See ``start_clearance`` (s)."""
+
+    @property
+    def enabled(self) -> bool:
+        return bool(self.scenes or self.files)
+
+
+@dataclass
 class HumanConfig:
     count_min: int = 5
     """Minimum number of humans in an episode: dynamic + static, or dynamic only when
@@ -141,6 +180,8 @@ class HumanConfig:
     (drawn per human at reset; 0: everyone ORCA, as in the paper)."""
     social_force: SocialForceConfig = field(default_factory=SocialForceConfig)
     """Parameters of the social-force humans."""
+    replay: ReplayConfig = field(default_factory=ReplayConfig)
+    """Recorded people instead of simulated ones (off by default)."""
 
 
 @dataclass
@@ -350,6 +391,8 @@ class ScenarioConfig:
     def human_capacity(self) -> int:
         """Most humans (dynamic + static) an episode can hold."""
         h = self.humans
+        if h.replay.enabled:  # the most recorded people inside the arena at once
+            return self.replay_table().xy.shape[1]
         return h.count_max + (h.static_max if h.static_added else 0)
 
     @property
@@ -382,6 +425,17 @@ class ScenarioConfig:
         from .maps.layout import scenario_layout
 
         return scenario_layout(self)
+
+    def replay_table(self):
+        """The recorded people of a replay scenario on the simulator's time base
+        (:func:`heightnav.crowds.table.replay_table`; ``NO_REPLAY`` without replay)."""
+        from .crowds.table import NO_REPLAY, replay_table
+
+        r = self.humans.replay
+        if not r.enabled:
+            return NO_REPLAY
+        return replay_table(r.scenes, r.files, self.world.time_step, r.playback_rate,
+                            self.world.arena_size, self.humans.radius)
 
     def validate(self) -> ScenarioConfig:
         _validate(self)
@@ -632,6 +686,10 @@ def load_scenario(
                               f"(map.file={cfg.map.file!r}); it cannot be overridden")
         # the one place a map scenario's arena is derived (validation only checks it)
         cfg.world.arena_size = _map_arena_size_checked(cfg)
+    if cfg.humans.replay.files and base_dir is not None:
+        # recordings of a scenario file sit beside it, as its map does
+        cfg.humans.replay.files = {str((base_dir / path).resolve()) if not Path(path).is_absolute()
+                                   else path: fps for path, fps in cfg.humans.replay.files.items()}
     return cfg.validate()
 
 
@@ -772,6 +830,9 @@ def _validate(cfg: ScenarioConfig) -> None:
 
     if cfg.map.file:
         _validate_map(cfg)
+    if h.replay.enabled:
+        _validate_replay(cfg)
+        return  # the recorded crowd fills the arena, not the simulated humans' rules
     # geometry: does everything fit?
     half = w.arena_size / 2
     # the circle itself must fit; noisy positions outside the arena are redrawn
@@ -796,6 +857,51 @@ def _validate(cfg: ScenarioConfig) -> None:
     body = (2 * h.radius) ** 2
     _check(cfg.human_capacity * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,
            f"more humans than can be placed in a {w.arena_size} m arena")
+
+
+def _validate_replay(cfg: ScenarioConfig) -> None:
+    """A replay scenario: only recorded people, recordings that load and outlast an
+    episode, a robot path that fits the arena."""
+    from .crowds.io import CrowdError, shipped_scenes
+
+    h, r, w = cfg.humans, cfg.humans.replay, cfg.world
+    for name in ("count_min", "count_max", "static_min", "static_max"):
+        _check(getattr(h, name) == 0, f"humans.{name}", getattr(h, name),
+               "a replay scenario has only the recorded people (humans.replay): set "
+               "humans.count_min, count_max, static_min and static_max to 0")
+    _check(cfg.obstacles.count_max == 0 and not cfg.map.file, "obstacles.count_max",
+           cfg.obstacles.count_max, "a replay scenario has no obstacles or map: the recorded "
+           "people would walk through them")
+    shipped = shipped_scenes()
+    for i, name in enumerate(r.scenes):
+        _check(name in shipped, f"humans.replay.scenes[{i}]", name,
+               f"not a shipped recording (shipped: {', '.join(shipped)}; your own go in "
+               "humans.replay.files)")
+    for path, fps in r.files.items():
+        _check(isinstance(fps, (int, float)) and not isinstance(fps, bool) and fps > 0,
+               f"humans.replay.files[{path!r}]", fps, "frames per second must be > 0")
+    _check(r.playback_rate > 0, "humans.replay.playback_rate", r.playback_rate, "must be > 0")
+    _check(r.robot_path in ("across", "along", "any"), "humans.replay.robot_path",
+           r.robot_path, "must be 'across', 'along' or 'any'")
+    for name in ("path_offset", "start_clearance", "start_free_time"):
+        _check(getattr(r, name) >= 0, f"humans.replay.{name}", getattr(r, name),
+               "must be >= 0")
+    _check(r.start_free_time <= w.max_steps * w.time_step, "humans.replay.start_free_time",
+           r.start_free_time, "longer than an episode (world.max_steps)")
+    reach = math.hypot(cfg.robot.goal_dist_max / 2, r.path_offset)
+    _check(reach < w.arena_size / 2 - cfg.robot.radius, "robot.goal_dist_max",
+           cfg.robot.goal_dist_max, f"start and goal would leave the {w.arena_size} m arena "
+           f"(with humans.replay.path_offset={r.path_offset})")
+    try:
+        table = cfg.replay_table()
+    except CrowdError as err:
+        raise ConfigError(f"humans.replay: {err}") from None
+    episode = w.max_steps * w.time_step
+    for name, (_, n_rows) in zip(table.names, table.rows, strict=True):
+        _check(n_rows > w.max_steps + 1, "humans.replay", name,
+               f"the recording lasts {(n_rows - 1) * w.time_step:.1f} simulated s at "
+               f"playback_rate={r.playback_rate}, shorter than an episode ({episode:.1f} s, "
+               "world.max_steps): lower world.max_steps")
 
 
 def _map_arena_size_checked(cfg: ScenarioConfig) -> float:

@@ -5,7 +5,7 @@ Learned networks (``height`` and its ablations, ``homogat``, ``dsrnn``, ``astar_
 with ``make(name, scenario=..., **overrides)``. Model-based controllers (``dwa``,
 ``orca`` - heightnav's tuned ones -, ``dwa_reference``, ``orca_reference`` - the paper's
 baselines as the authors ran them -, ``social_force``, ``astar`` and the demo's
-``goal_seeker``) are callables
+``goal_seeker``, and ``stand_still``, the unavoidable-collision baseline) are callables
 ``policy(obs) -> actions`` built with ``make(name, env)``.
 """
 
@@ -17,7 +17,7 @@ from typing import Any
 from .astar import AStarPurePursuit
 from .planners import DWA, ORCAPlanner, SocialForce
 from .reference_planners import DWAReference, ORCAReference
-from .simple import GoalSeeker
+from .simple import GoalSeeker, StandStill
 
 
 def _network_registry() -> dict[str, Any]:
@@ -41,7 +41,8 @@ NETWORKS = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "ds
             "astar_cnn", "drl_vo")
 PLANNERS = {"goal_seeker": GoalSeeker, "dwa": DWA, "orca": ORCAPlanner,
             "social_force": SocialForce, "astar": AStarPurePursuit,
-            "dwa_reference": DWAReference, "orca_reference": ORCAReference}
+            "dwa_reference": DWAReference, "orca_reference": ORCAReference,
+            "stand_still": StandStill}
 
 
 def names() -> list[str]:

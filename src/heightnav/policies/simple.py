@@ -59,3 +59,19 @@ class GoalSeeker:
         return nearest_actions(np.ascontiguousarray(v_des), np.ascontiguousarray(w_des),
                                np.ascontiguousarray(v), np.ascontiguousarray(w), self.dv,
                                self.dw, self.v_max, self.w_max)
+
+
+class StandStill:
+    """Commands (v, w) = (0, 0) and never moves (but for wheel noise): every collision it
+    suffers is one somebody walked into, so its collision rate is the part of a world's
+    collisions no robot policy can be blamed for (the unavoidable-collision baseline)."""
+
+    def __init__(self, env) -> None:
+        r = env.cfg.robot
+        self.limits = (r.delta_speed, r.delta_rotation, r.max_speed, r.max_rotation)
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        robot = obs["robot"].astype(np.float64)
+        zeros = np.zeros(len(robot))
+        return nearest_actions(zeros, zeros, np.ascontiguousarray(robot[:, 5]),
+                               np.ascontiguousarray(robot[:, 6]), *self.limits)

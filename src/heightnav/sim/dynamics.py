@@ -26,6 +26,7 @@ from .actions import apply_action
 from .geometry import obstacle_distance, wall_distance
 from .jit import leaf
 from .orca import orca_batch
+from .replay import replay_people
 from .rng import normal
 from .sensors import within_detection
 from .social_force import social_force_batch
@@ -130,9 +131,10 @@ def _robot_motion(S, P, b, action):
 
 
 @njit(cache=True)
-def step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated):
+def step_dynamics(S, P, L, R, actions, new_vel, rewards, terminated, truncated):
     """Advance every env by one step; ``actions`` (B,) int in [0, 9); ``L`` the map
-    layout (new human goals come from its regions)."""
+    layout (new human goals come from its regions), ``R`` the replay table (recorded
+    people)."""
     robot_move = np.zeros((S.pos.shape[0], 2))
     _move_robot(S, P, actions, robot_move)
     orca_batch(S.pos, S.vel, S.pref, S.radius, S.max_speed, S.active, S.compute, S.ignore,
@@ -140,7 +142,7 @@ def step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated):
                P.neighbor_dist, P.max_neighbors, P.time_horizon, P.time_horizon_obst, new_vel)
     if P.sf_fraction > 0.0:
         social_force_batch(S, P, new_vel)
-    _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated)
+    _advance(S, P, L, R, robot_move, new_vel, rewards, terminated, truncated)
 
 
 @leaf
@@ -207,7 +209,7 @@ def _freeze_unseen_humans(S, P, b, new_vel):
 
 
 @leaf
-def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
+def _advance(S, P, L, R, robot_move, new_vel, rewards, terminated, truncated):
     """Phases 3-5 of a step: move everybody, collisions, reward, humans' goals."""
     n_env = S.pos.shape[0]
     H = S.pos.shape[1] - 1
@@ -227,6 +229,8 @@ def _advance(S, P, L, robot_move, new_vel, rewards, terminated, truncated):
         S.pos[b, H, 0] += robot_move[b, 0]
         S.pos[b, H, 1] += robot_move[b, 1]
         S.step[b] += 1
+        if P.replay:  # recorded people are where the recording has them now
+            replay_people(S, P, R, b)
         record_pose(S, b)
         S.path_length[b] += math.sqrt(robot_move[b, 0] ** 2 + robot_move[b, 1] ** 2)
 

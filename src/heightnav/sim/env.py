@@ -27,6 +27,7 @@ from ..maps.layout import MapLayout
 from .actions import N_ACTIONS
 from .dynamics import step_dynamics
 from .geometry import ray_table
+from .replay import ReplayArrays
 from .rng import seed_state
 from .sensors import observe
 from .state import (
@@ -53,8 +54,8 @@ STEP_OK, STEP_BAD_ACTION, STEP_ENDED = range(3)
 
 
 @njit(cache=True)
-def _step_kernel(state_fields, params, layout, actions, new_vel, rewards, terminated, truncated,
-                 obs_args):
+def _step_kernel(state_fields, params, layout, replay, actions, new_vel, rewards, terminated,
+                 truncated, obs_args):
     """Check the actions, advance every env, observe: one compiled call per step.
     Returns STEP_OK, or an error code before anything changed.
 
@@ -66,23 +67,25 @@ def _step_kernel(state_fields, params, layout, actions, new_vel, rewards, termin
     S = State(*state_fields)
     P = Params(*params)
     L = MapLayout(*layout)
+    R = ReplayArrays(*replay)
     for b in range(actions.shape[0]):
         if actions[b] < 0 or actions[b] >= N_ACTIONS:
             return STEP_BAD_ACTION
         if S.outcome[b] != 0:
             return STEP_ENDED
-    step_dynamics(S, P, L, actions, new_vel, rewards, terminated, truncated)
+    step_dynamics(S, P, L, R, actions, new_vel, rewards, terminated, truncated)
     observe(S, P, *obs_args)
     return STEP_OK
 
 
 @njit(cache=True)
-def _reset_kernel(state_fields, params, layout, mask, seeds, seed_rng, obs_args):
+def _reset_kernel(state_fields, params, layout, replay, mask, seeds, seed_rng, obs_args):
     """New episodes in the envs with ``mask``, and their first observation."""
     S = State(*state_fields)
     P = Params(*params)
     L = MapLayout(*layout)
-    reset_envs(S, P, L, mask, seeds, seed_rng)
+    R = ReplayArrays(*replay)
+    reset_envs(S, P, L, R, mask, seeds, seed_rng)
     observe(S, P, *obs_args)
 
 
@@ -170,6 +173,9 @@ class BatchedNavEnv:
         self._state_fields = tuple(self.state)
         self._params_fields = tuple(self.params)
         self._layout_fields = tuple(self.layout)
+        self.replay = self.cfg.replay_table()
+        """The recorded people (an empty table without ``humans.replay``)."""
+        self._replay_fields = tuple(self.replay[:5])  # the arrays the kernels read
 
     # ------------------------------------------------------------------ api
 
@@ -201,7 +207,8 @@ class BatchedNavEnv:
         return self._copy_obs()
 
     def _reset_masked(self, mask: np.ndarray, seeds: np.ndarray) -> None:
-        _reset_kernel(self._state_fields, self._params_fields, self._layout_fields, mask, seeds,
+        _reset_kernel(self._state_fields, self._params_fields, self._layout_fields,
+                      self._replay_fields, mask, seeds,
                       seed_state(seeds), self._observe_args(mask))
         self._needs_reset = False
 
@@ -219,7 +226,8 @@ class BatchedNavEnv:
                 raise ValueError(f"actions must be integers in [0, {N_ACTIONS})")
             actions = actions.astype(np.int64)
         s = self.state
-        status = _step_kernel(self._state_fields, self._params_fields, self._layout_fields, actions,
+        status = _step_kernel(self._state_fields, self._params_fields, self._layout_fields,
+                              self._replay_fields, actions,
                               self._new_vel, self._rewards, self._terminated,
                               self._truncated, self._obs_args_all)
         if status == STEP_BAD_ACTION:

@@ -136,6 +136,12 @@ class Params(NamedTuple):
     vel_noise: float
     max_obs_humans: int
     circle_spacing: float
+    # recorded people (humans.replay)
+    replay: bool
+    replay_path: int  # replay.PATH_* index
+    replay_offset: float
+    replay_clearance: float
+    replay_free_steps: int
 
 
 def make_params(cfg: ScenarioConfig) -> Params:
@@ -187,6 +193,10 @@ def make_params(cfg: ScenarioConfig) -> Params:
         center_ray=s.detection_center_ray,
         pos_noise=s.position_noise_std, vel_noise=s.velocity_noise_std,
         max_obs_humans=cfg.max_humans, circle_spacing=s.obstacle_circle_spacing,
+        replay=h.replay.enabled,
+        replay_path=("across", "along", "any").index(h.replay.robot_path),
+        replay_offset=h.replay.path_offset, replay_clearance=h.replay.start_clearance,
+        replay_free_steps=int(round(h.replay.start_free_time / w.time_step)),
     )
 
 
@@ -235,6 +245,7 @@ class State(NamedTuple):
     social: np.ndarray  # (B, len(SOCIAL_NAMES)) metric accumulators of this episode
     circle_world: np.ndarray  # (B, C, 2) obstacle circles (world frame; C = 0 when off)
     n_circle_world: np.ndarray  # (B,)
+    replay_row: np.ndarray  # (B,) int: table row of step 0 (humans.replay)
 
 
 def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
@@ -268,4 +279,5 @@ def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
         circle_world=np.zeros((b, cfg.max_obstacle_circles if cfg.sensors.obstacle_circles
                                else 0, 2)),
         n_circle_world=np.zeros(b, np.int64),
+        replay_row=np.zeros(b, np.int64),
     )

@@ -16,6 +16,7 @@ from numba import njit
 from .geometry import obstacle_distance, segment_hits_rect
 from .jit import leaf
 from .orca import _add_polygon
+from .replay import place_robot_replay
 from .rng import normal, randint, uniform, uniform_range
 from .state import SO_D0, SO_HEAD0, SO_THETA
 
@@ -386,9 +387,10 @@ def observed_pose(S, b):
 
 
 @njit(cache=True)
-def reset_envs(S, P, L, mask, seeds, seed_rng):
+def reset_envs(S, P, L, R, mask, seeds, seed_rng):
     """Start a new episode in every env b with ``mask[b]`` from ``seeds[b]``; ``L`` is
-    the scenario's :class:`~heightnav.maps.layout.MapLayout` (empty for the random arena).
+    the scenario's :class:`~heightnav.maps.layout.MapLayout` (empty for the random arena),
+    ``R`` its :class:`~heightnav.crowds.table.ReplayTable` (empty without replay).
 
     ``seed_rng`` holds the scrambled seeds (see :func:`heightnav.sim.rng.seed_state`).
     """
@@ -414,8 +416,12 @@ def reset_envs(S, P, L, mask, seeds, seed_rng):
         S.fallbacks[b] = 0
         _place_obstacles(S, P, L, b)
         build_static(S, P, b)
-        _place_robot(S, P, L, b)
-        _place_humans(S, P, L, b)
+        if P.replay:
+            S.step[b] = 0
+            place_robot_replay(S, P, R, b)
+        else:
+            _place_robot(S, P, L, b)
+            _place_humans(S, P, L, b)
         # the robot as an ORCA agent, seen by reactive humans only
         S.active[b, H] = True
         # reactive humans may give the robot a wider berth (robot_radius_scale)

@@ -95,7 +95,8 @@ class FrameRenderer:
         robot = s.pos[b, H].copy()
         theta = float(s.theta[b])
         self.trail_robot.append(robot)
-        self.trail_humans.append(s.pos[b, :H].copy())
+        # NaN where a slot is empty: a trail never joins two people who used one slot
+        self.trail_humans.append(np.where(s.active[b, :H, None], s.pos[b, :H], np.nan))
 
         ax.clear()
         ax.set_xlim(-half - 0.3, half + 0.3)
