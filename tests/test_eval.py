@@ -187,3 +187,15 @@ def test_paired_report_and_seed_spread_on_a_constructed_example(tmp_path):
     assert "| train | dsrnn-seed0 | 20 | 10 | 0 | +0.500 | 0.00195 * |" in md
     assert "| train | height-seed1 | 20 | 0 | 0 | +0.000 | 1 |" in md
     assert main(["report", *map(str, paths), "--paired-against", "nobody"]) == 2
+
+
+def test_scenario_lists_and_groups_name_shipped_scenarios():
+    from heightnav.config import scenario_names
+    from heightnav.eval.evaluate import scenario_list
+
+    assert scenario_list("generalization")[:3] == ["train", "social_force_crowd", "fast_crowd"]
+    assert set(scenario_list("generalization")) | set(scenario_list("all")) <= set(
+        scenario_names())
+    assert scenario_list("train, replay_zara1") == ["train", "replay_zara1"]
+    with pytest.raises(ValueError, match="empty name"):
+        scenario_list("train,,hallway")

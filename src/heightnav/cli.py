@@ -407,7 +407,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render failed episodes into DIR: a GIF each and one viewer page "
                         "(failures.html)")
     e.add_argument("--max-failures", type=int, default=20, help="per scenario")
-    e.add_argument("--scenario", default="train", help="scenario name, YAML path, or 'all'")
+    e.add_argument("--scenario", default="train",
+                   help="scenario name or YAML path, several comma-separated, 'all' (Table "
+                        "II's five) or 'generalization' (other crowds, recorded people)")
     e.add_argument("--episodes", type=int, default=500)
     e.add_argument("--seed-offset", type=int, default=0,
                    help="test seeds are TEST_SEED_BASE + offset + k (never used in training)")

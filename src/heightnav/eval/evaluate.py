@@ -23,6 +23,22 @@ from .runner import run_episodes
 # scenarios of the paper's Table II
 TABLE_SCENARIOS = ("train", "less_crowded", "more_crowded", "less_constrained",
                    "more_constrained")
+# the generalization table (issue 18): the paper's crowd, other human models, faster
+# people, and recorded crowds (the ETH/UCY scenes; univ3 is kept out for training)
+GENERALIZATION_SCENARIOS = ("train", "social_force_crowd", "fast_crowd", "replay_eth",
+                            "replay_hotel", "replay_univ", "replay_zara1", "replay_zara2")
+SCENARIO_GROUPS = {"all": TABLE_SCENARIOS, "generalization": GENERALIZATION_SCENARIOS}
+
+
+def scenario_list(text: str) -> list[str]:
+    """Scenarios named by ``text``: a group ('all': Table II's five, 'generalization'),
+    one scenario (a name or YAML path) or several, comma-separated."""
+    if text in SCENARIO_GROUPS:
+        return list(SCENARIO_GROUPS[text])
+    names = [part.strip() for part in text.split(",")]
+    if not all(names):
+        raise ValueError(f"--scenario {text!r}: an empty name in the list")
+    return names
 
 
 def _build(policy: str, scenario: Any):
@@ -68,7 +84,7 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
 
     dev = resolve_device(device)
     if isinstance(scenarios, str):
-        scenarios = list(TABLE_SCENARIOS) if scenarios == "all" else [scenarios]
+        scenarios = scenario_list(scenarios)
     if episodes < 1:
         raise ValueError(f"--episodes {episodes}: must be >= 1")
     if seed_offset < 0 or seed_offset + episodes > MAX_TEST_SEEDS:
