@@ -199,3 +199,24 @@ def test_scenario_lists_and_groups_name_shipped_scenarios():
     assert scenario_list("train, replay_zara1") == ["train", "replay_zara1"]
     with pytest.raises(ValueError, match="empty name"):
         scenario_list("train,,hallway")
+
+
+def test_matrix_report_puts_methods_in_rows_and_worlds_in_columns(tmp_path):
+    from heightnav.eval.report import report
+
+    def result(name, rates):
+        scen = {s: {"episodes": 100, "success_rate": v, "success_rate_ci95": [v - 0.1, v + 0.1]}
+                for s, v in rates.items()}
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps({"name": name, "scenarios": scen}))
+        return path
+
+    paths = [result("a", {"train": 0.9, "replay_eth": 0.4}), result("b", {"replay_eth": 0.6})]
+    md = report(paths, tmp_path / "out", matrix="success_rate")
+    head, _, row_a, row_b = md.splitlines()[:4]
+    assert head.split("|")[2:4] == [" train ", " replay_eth "]
+    assert "**0.900 (0.80-1.00)**" in row_a and "| 0.400 (0.30-0.50) |" in row_a
+    assert row_b.split("|")[2].strip() == "-" and "**0.600" in row_b
+    assert (tmp_path / "out" / "success_rate.md").read_text() == md
+    with pytest.raises(ValueError, match="not a column"):
+        report(paths, matrix="speed")

@@ -165,7 +165,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from .eval.report import report
 
-    print(report(args.results, args.out, args.paired_against), end="")
+    print(report(args.results, args.out, args.paired_against, args.matrix), end="")
     return 0
 
 
@@ -427,6 +427,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--paired-against", default=None, metavar="NAME",
                     help="exact McNemar test of NAME's success against every other "
                          "method on the same episodes")
+    rp.add_argument("--matrix", default=None, metavar="COLUMN",
+                    help="methods x scenarios of one column (success_rate, collision_rate, "
+                         "...) with 95%% intervals, written as COLUMN.md under --out")
     rp.set_defaults(func=_cmd_report)
 
     x = sub.add_parser("export", help="ONNX / TorchScript graph, weights-only checkpoint, "

@@ -236,10 +236,55 @@ def seed_table(results: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def matrix_table(results: list[dict[str, Any]], col: str = "success_rate") -> str:
+    """Methods x scenarios: ``col`` with its 95% interval in each cell, the best of each
+    scenario in bold (the generalization table: many worlds, one number each)."""
+    scenarios: list[str] = []
+    for r in results:
+        scenarios += [s for s in r["scenarios"] if s not in scenarios]
+    label, higher = COLUMNS[col]
+    best = {}
+    for scen in scenarios:
+        vals = [r["scenarios"][scen][col] for r in results
+                if scen in r["scenarios"] and _finite(r["scenarios"][scen].get(col))]
+        if vals:
+            best[scen] = max(vals) if higher else min(vals)
+    lines = [f"| {label} (95% interval) | " + " | ".join(scenarios) + " |",
+             "|---|" + "---|" * len(scenarios)]
+    for r in results:
+        cells = []
+        for scen in scenarios:
+            m = r["scenarios"].get(scen)
+            if m is None or not _finite(m.get(col)):
+                cells.append("-")
+                continue
+            text = f"{m[col]:.3f}"
+            if m.get(col + "_ci95"):
+                lo, hi = m[col + "_ci95"]
+                text += f" ({lo:.2f}-{hi:.2f})"
+            cells.append(f"**{text}**" if m[col] == best.get(scen) else text)
+        lines.append(f"| {method_label(r['name'])} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def report(paths: list[str | Path], out_dir: str | Path | None = None,
-           paired_against: str | None = None) -> str:
+           paired_against: str | None = None, matrix: str | None = None) -> str:
+    """The long table (every column per scenario and method), or with ``matrix`` (a
+    column: success_rate, collision_rate, ...) methods x scenarios of that column."""
     results = load_results(paths)
     rows = table_rows(results)
+    if matrix is not None:
+        if matrix not in COLUMNS:
+            raise ValueError(f"--matrix {matrix!r}: not a column ({', '.join(COLUMNS)})")
+        md = matrix_table(results, matrix)
+        if paired_against:
+            md += "\nPaired comparison (same test episodes):\n\n" + \
+                paired_table(results, paired_against)
+        if out_dir is not None:
+            out = Path(out_dir)
+            out.mkdir(parents=True, exist_ok=True)
+            (out / f"{matrix}.md").write_text(md)
+        return md
     md = to_markdown(rows)
     seeds = seed_table(results)
     if seeds:
