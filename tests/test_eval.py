@@ -220,3 +220,18 @@ def test_matrix_report_puts_methods_in_rows_and_worlds_in_columns(tmp_path):
     assert (tmp_path / "out" / "success_rate.md").read_text() == md
     with pytest.raises(ValueError, match="not a column"):
         report(paths, matrix="speed")
+
+
+def test_report_reads_gzipped_results_named_after_the_file(tmp_path):
+    import gzip
+
+    from heightnav.eval.report import load_results
+
+    m = {"episodes": 10, "success_rate": 0.5}
+    path = tmp_path / "astar.json.gz"
+    path.write_bytes(gzip.compress(json.dumps({"scenarios": {"train": m}}).encode()))
+    (loaded,) = load_results([path])
+    assert loaded["name"] == "astar" and loaded["scenarios"]["train"]["success_rate"] == 0.5
+    path.write_bytes(gzip.compress(b"{broken")[:-4])
+    with pytest.raises(ValueError, match="not a heightnav eval JSON"):
+        load_results([path])

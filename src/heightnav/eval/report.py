@@ -4,6 +4,7 @@ as Markdown, CSV and LaTeX, the best value per scenario and column in bold."""
 from __future__ import annotations
 
 import csv
+import gzip
 import io
 import json
 import math
@@ -32,8 +33,11 @@ def load_results(paths: list[str | Path]) -> list[dict[str, Any]]:
     out = []
     for p in paths:
         try:
-            data = json.loads(Path(p).read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            raw = Path(p).read_bytes()
+            if raw[:2] == b"\x1f\x8b":  # gzip: large result sets are stored compressed
+                raw = gzip.decompress(raw)
+            data = json.loads(raw.decode())
+        except (OSError, EOFError, UnicodeDecodeError, json.JSONDecodeError) as err:
             raise ValueError(f"{p}: not a heightnav eval JSON ({err})") from None
         if not isinstance(data, dict) or not isinstance(data.get("scenarios"), dict):
             raise ValueError(f"{p}: not a heightnav eval JSON (no 'scenarios' mapping)")
@@ -43,7 +47,7 @@ def load_results(paths: list[str | Path]) -> list[dict[str, Any]]:
                                  "not a metrics mapping")
         if not isinstance(data.get("name", ""), str):
             raise ValueError(f"{p}: 'name' must be a string")
-        data.setdefault("name", Path(p).stem)
+        data.setdefault("name", Path(p).name.removesuffix(".gz").removesuffix(".json"))
         if data.get("partial"):
             # an eval that stopped early: its rows say so, never pass as complete
             data["name"] = f"{data['name']} (partial)"
