@@ -140,6 +140,18 @@ def test_the_robot_starts_where_nobody_walks_for_its_first_second():
         assert abs(direction @ r.flow[0]) < 1e-9
 
 
+@pytest.mark.parametrize("window", [[0.0, 0.6], [0.6, 1.0]])
+def test_episodes_stay_inside_the_recordings_window(window):
+    env = BatchedNavEnv("replay_eth", 200, overrides={"humans.replay.window": window})
+    env.reset(seed=5)
+    n_rows = int(env.replay.rows[0, 1])
+    start = env.state.replay_row  # recording 0 starts at row 0
+    end = start + env.cfg.world.max_steps
+    assert start.min() >= int(window[0] * n_rows) and end.max() < int(window[1] * n_rows)
+    # and the window is used, not a corner of it
+    assert np.ptp(start) > 0.5 * (window[1] - window[0]) * n_rows
+
+
 def test_a_replay_episode_is_a_function_of_its_seed():
     a = BatchedNavEnv("replay_zara2", 3)
     b = BatchedNavEnv("replay_zara2", 5)
@@ -178,6 +190,8 @@ def test_interval_colouring_keeps_people_of_a_slot_apart_with_the_fewest_slots()
     ({"humans.replay.robot_path": "diagonal"}, "humans.replay.robot_path"),
     ({"humans.replay.playback_rate": 0.0}, "humans.replay.playback_rate"),
     ({"world.max_steps": 100000}, "humans.replay"),  # longer than the recording
+    ({"humans.replay.window": [0.5, 0.51]}, "humans.replay"),  # a window too short
+    ({"humans.replay.window": [0.6, 0.4]}, "humans.replay.window"),
     ({"robot.goal_dist_min": 11.0, "robot.goal_dist_max": 11.5}, "robot.goal_dist_max"),
 ])
 def test_a_replay_scenario_that_cannot_work_is_refused(override, field):

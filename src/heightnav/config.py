@@ -80,6 +80,9 @@ class ReplayConfig:
     files: dict[str, float] = field(default_factory=dict)
     """Your own recordings: path (``frame ped_id x y`` rows, metres; relative to the
     scenario file) -> frames per second of its frame numbers."""
+    window: list[float] = field(default_factory=lambda: [0.0, 1.0])
+    """The part of every recording episodes are cut from, as fractions of its length:
+    e.g. [0, 0.7] for training and [0.7, 1] for testing keeps the test minutes unseen."""
     playback_rate: float = 1.0
     """Recorded seconds per simulated second: 1 plays people at their real speed, 0.5 at
     half (every velocity halves, paths stay the same)."""
@@ -859,6 +862,13 @@ def _validate(cfg: ScenarioConfig) -> None:
            f"more humans than can be placed in a {w.arena_size} m arena")
 
 
+def replay_window(n_rows: int, window: list[float], max_steps: int) -> tuple[int, int]:
+    """The first and last start row (within a recording of ``n_rows``) of an episode of
+    ``max_steps`` that stays inside ``window``; last < first: none fits. The kernel
+    (``sim.replay``) computes the same bounds."""
+    return int(window[0] * n_rows), int(window[1] * n_rows) - max_steps - 1
+
+
 def _validate_replay(cfg: ScenarioConfig) -> None:
     """A replay scenario: only recorded people, recordings that load and outlast an
     episode, a robot path that fits the arena."""
@@ -881,6 +891,9 @@ def _validate_replay(cfg: ScenarioConfig) -> None:
         _check(isinstance(fps, (int, float)) and not isinstance(fps, bool) and fps > 0,
                f"humans.replay.files[{path!r}]", fps, "frames per second must be > 0")
     _check(r.playback_rate > 0, "humans.replay.playback_rate", r.playback_rate, "must be > 0")
+    _check(len(r.window) == 2 and all(isinstance(v, (int, float)) for v in r.window)
+           and 0.0 <= r.window[0] < r.window[1] <= 1.0, "humans.replay.window", r.window,
+           "expected [start, end], fractions of each recording with 0 <= start < end <= 1")
     _check(r.robot_path in ("across", "along", "any"), "humans.replay.robot_path",
            r.robot_path, "must be 'across', 'along' or 'any'")
     for name in ("path_offset", "start_clearance", "start_free_time"):
@@ -898,10 +911,12 @@ def _validate_replay(cfg: ScenarioConfig) -> None:
         raise ConfigError(f"humans.replay: {err}") from None
     episode = w.max_steps * w.time_step
     for name, (_, n_rows) in zip(table.names, table.rows, strict=True):
-        _check(n_rows > w.max_steps + 1, "humans.replay", name,
-               f"the recording lasts {(n_rows - 1) * w.time_step:.1f} simulated s at "
-               f"playback_rate={r.playback_rate}, shorter than an episode ({episode:.1f} s, "
-               "world.max_steps): lower world.max_steps")
+        lo, hi = replay_window(n_rows, r.window, w.max_steps)
+        _check(hi >= lo, "humans.replay", name,
+               f"the recording's window {r.window} lasts "
+               f"{(r.window[1] - r.window[0]) * (n_rows - 1) * w.time_step:.1f} simulated s "
+               f"at playback_rate={r.playback_rate}, shorter than an episode ({episode:.1f} "
+               "s, world.max_steps): lower world.max_steps or widen the window")
 
 
 def _map_arena_size_checked(cfg: ScenarioConfig) -> float:

@@ -80,7 +80,10 @@ def place_robot_replay(S, P, R, b):
         scene = randint(rng, b, 0, R.rows.shape[0] - 1)
         first = R.rows[scene, 0]
         n_rows = R.rows[scene, 1]
-        row0 = first + randint(rng, b, 0, n_rows - P.max_steps - 1)
+        # the window's start rows (config.replay_window: the same bounds, validated)
+        lo = int(P.replay_window_start * n_rows)
+        hi = int(P.replay_window_end * n_rows) - P.max_steps - 1
+        row0 = first + randint(rng, b, lo, hi)
         fx = R.flow[scene, 0]
         fy = R.flow[scene, 1]
         if P.replay_path == PATH_ANY:
