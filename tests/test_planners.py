@@ -200,3 +200,22 @@ def test_final_obs_of_an_ended_episode_carries_that_episodes_plan():
             assert not np.array_equal(obs["waypoints"][b], final["waypoints"][b])
             checked += 1
     assert checked >= 6
+
+
+def test_stand_still_commands_rest_from_any_motion():
+    """The unavoidable-collision baseline: from any commanded (v, w) it brakes to 0 at the
+    rate the action space allows and then stays there."""
+    from heightnav.policies import make
+    from heightnav.sim.env import BatchedNavEnv
+
+    env = BatchedNavEnv("train", 4, overrides={"world.max_steps": 60})
+    policy = make("stand_still", env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):  # get moving first
+        obs, *_ = env.step(np.array([8, 6, 2, 0]))
+    assert np.abs(env.state.v).min() > 0 and np.abs(env.state.w).min() > 0
+    for _ in range(25):
+        obs, *_ = env.step(policy(obs))
+    # summed deltas of 0.05 leave ~1e-17 (the Jackal's spin rule has the same tolerance)
+    np.testing.assert_allclose(env.state.v, 0.0, atol=1e-12)
+    np.testing.assert_allclose(env.state.w, 0.0, atol=1e-12)
