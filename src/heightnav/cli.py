@@ -30,11 +30,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _policy_and_env(spec: str, scenario: str, overrides: list[str] | None):
-    """A registered policy name or a checkpoint path -> (policy, batch-of-one env, name)."""
+    """A registered policy name or a checkpoint path -> (policy, batch-of-one env, label):
+    the label names a shipped model by its name (height_robust), not its network's."""
     from .policies.spec import resolve
 
     r = resolve(spec, scenario, overrides)
-    return r.policy, r.env, r.name
+    return r.policy, r.env, r.label
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
