@@ -276,31 +276,27 @@ def report(paths: list[str | Path], out_dir: str | Path | None = None,
     """The long table (every column per scenario and method), or with ``matrix`` (a
     column: success_rate, collision_rate, ...) methods x scenarios of that column."""
     results = load_results(paths)
+    if matrix is not None and matrix not in COLUMNS:
+        raise ValueError(f"--matrix {matrix!r}: not a column ({', '.join(COLUMNS)})")
     rows = table_rows(results)
     if matrix is not None:
-        if matrix not in COLUMNS:
-            raise ValueError(f"--matrix {matrix!r}: not a column ({', '.join(COLUMNS)})")
         md = matrix_table(results, matrix)
-        if paired_against:
-            md += "\nPaired comparison (same test episodes):\n\n" + \
-                paired_table(results, paired_against)
-        if out_dir is not None:
-            out = Path(out_dir)
-            out.mkdir(parents=True, exist_ok=True)
-            (out / f"{matrix}.md").write_text(md)
-        return md
-    md = to_markdown(rows)
-    seeds = seed_table(results)
-    if seeds:
-        md += "\nAcross seeds:\n\n" + seeds
+    else:
+        md = to_markdown(rows)
+        seeds = seed_table(results)
+        if seeds:
+            md += "\nAcross seeds:\n\n" + seeds
     if paired_against:
         md += "\nPaired comparison (same test episodes):\n\n" + \
             paired_table(results, paired_against)
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "table.md").write_text(md)
-        (out / "table.csv").write_text(to_csv(rows))
-        (out / "table.tex").write_text(to_latex(rows))
-        plot_bars(rows, out / "rates.png")
+        if matrix is not None:
+            (out / f"{matrix}.md").write_text(md)
+        else:
+            (out / "table.md").write_text(md)
+            (out / "table.csv").write_text(to_csv(rows))
+            (out / "table.tex").write_text(to_latex(rows))
+            plot_bars(rows, out / "rates.png")
     return md
