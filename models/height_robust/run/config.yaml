@@ -9,7 +9,7 @@ policy_kwargs:
   - 128
   - 128
 seed: 0
-total_steps: 10000000
+total_steps: 20000000
 num_envs: 256
 rollout_steps: 16
 ppo:
