@@ -62,6 +62,10 @@ class SocialForceConfig:
     """Its decay distance (m)."""
 
 
+REPLAY_PATHS = ("across", "along", "any")
+"""``humans.replay.robot_path`` values, in the order of ``sim.replay.PATH_*``."""
+
+
 @dataclass
 class ReplayConfig:
     """Recorded crowds (``humans.replay``): people who walk exactly as a recording has
@@ -894,8 +898,8 @@ def _validate_replay(cfg: ScenarioConfig) -> None:
     _check(len(r.window) == 2 and all(isinstance(v, (int, float)) for v in r.window)
            and 0.0 <= r.window[0] < r.window[1] <= 1.0, "humans.replay.window", r.window,
            "expected [start, end], fractions of each recording with 0 <= start < end <= 1")
-    _check(r.robot_path in ("across", "along", "any"), "humans.replay.robot_path",
-           r.robot_path, "must be 'across', 'along' or 'any'")
+    _check(r.robot_path in REPLAY_PATHS, "humans.replay.robot_path", r.robot_path,
+           f"must be one of {', '.join(REPLAY_PATHS)}")
     for name in ("path_offset", "start_clearance", "start_free_time"):
         _check(getattr(r, name) >= 0, f"humans.replay.{name}", getattr(r, name),
                "must be >= 0")

@@ -6,8 +6,8 @@ arena: a person counts while inside the arena square (body inside the walls), so
 who walks out and back in is two pieces. The pieces of one recording are packed into
 *slots* (interval colouring, earliest start first): pieces that never overlap in time (with
 an empty row between them) share a slot, so a recording needs about as many slots as the
-most people ever inside at once. The
-simulator gives every slot a human index; an env plays a recording from a start row on.
+most people ever inside at once. The simulator gives every slot a human index; an env
+plays a recording from a start row on.
 
 Rows of all recordings are stacked: recording ``s`` owns rows
 ``rows[s, 0] .. rows[s, 0] + rows[s, 1] - 1``; row ``rows[s, 0] + k`` is time ``k * dt``
@@ -146,7 +146,8 @@ def _build(sources: tuple[tuple[str, float | None], ...], dt: float, playback_ra
 def replay_table(scenes: list[str], files: dict[str, float], dt: float, playback_rate: float,
                  arena_size: float, human_radius: float) -> ReplayTable:
     """The table of a replay scenario: shipped ``scenes`` by name, then ``files``
-    (path -> fps). Built once per distinct arguments and shared (read-only)."""
+    (path -> fps). Built once per distinct arguments and process, and shared (read-only):
+    a file edited while the process runs is not read again."""
     if not dt > 0 or not playback_rate > 0:
         raise CrowdError(f"replay table: dt={dt!r} and playback_rate={playback_rate!r} "
                          "must be > 0")

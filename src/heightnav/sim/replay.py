@@ -19,8 +19,7 @@ from .jit import leaf
 from .rng import randint, uniform_range
 from .state import FALLBACK_NAMES
 
-PATH_ACROSS, PATH_ALONG, PATH_ANY = range(3)
-PATH_NAMES = ("across", "along", "any")  # humans.replay.robot_path
+PATH_ACROSS, PATH_ALONG, PATH_ANY = range(3)  # indices into config.REPLAY_PATHS
 FB_ROBOT = FALLBACK_NAMES.index("robot_placement_failed")
 
 

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..config import ScenarioConfig
+from ..config import REPLAY_PATHS, ScenarioConfig
 
 # outcome codes of an episode (``State.outcome``)
 RUNNING, SUCCESS, COLLISION_HUMAN, COLLISION_OBSTACLE, COLLISION_WALL, TIMEOUT = range(6)
@@ -196,7 +196,7 @@ def make_params(cfg: ScenarioConfig) -> Params:
         pos_noise=s.position_noise_std, vel_noise=s.velocity_noise_std,
         max_obs_humans=cfg.max_humans, circle_spacing=s.obstacle_circle_spacing,
         replay=h.replay.enabled,
-        replay_path=("across", "along", "any").index(h.replay.robot_path),
+        replay_path=REPLAY_PATHS.index(h.replay.robot_path),
         replay_offset=h.replay.path_offset, replay_clearance=h.replay.start_clearance,
         replay_free_steps=int(round(h.replay.start_free_time / w.time_step)),
         replay_window_start=float(h.replay.window[0]),
