@@ -100,9 +100,13 @@ def test_playback_rate_slows_people_down_along_the_same_paths(tmp_path):
     v_slow = np.linalg.norm(slow.vel[slow.present], axis=1)
     np.testing.assert_allclose(sorted(set(np.round(v_slow, 6))), [0.0, 0.25, 0.5])
     assert sorted(set(np.round(v_real, 6))) == [0.0, 0.5, 1.0]
-    # every second slow row is a real row
-    np.testing.assert_allclose(slow.xy[::2][: len(real.xy)][real.present[: len(slow.xy[::2])]],
-                               real.xy[real.present[: len(slow.xy[::2])]], atol=1e-9)
+    # every second slow row is a real row: the same people at the same places
+    n = min(len(real.xy), len(slow.xy[::2]))
+    for k in range(n):
+        here, there = real.xy[k][real.present[k]], slow.xy[2 * k][slow.present[2 * k]]
+        assert len(here) == len(there)
+        np.testing.assert_allclose(here[np.lexsort(here.T)], there[np.lexsort(there.T)],
+                                   atol=1e-9)
 
 
 @pytest.mark.parametrize("scene,low,high", [("eth", 1.0, 1.8), ("zara1", 0.9, 1.5),

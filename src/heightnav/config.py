@@ -868,8 +868,8 @@ def _validate(cfg: ScenarioConfig) -> None:
 
 def replay_window(n_rows: int, window: list[float], max_steps: int) -> tuple[int, int]:
     """The first and last start row (within a recording of ``n_rows``) of an episode of
-    ``max_steps`` that stays inside ``window``; last < first: none fits. The kernel
-    (``sim.replay``) computes the same bounds."""
+    ``max_steps`` that stays inside ``window``; last < first: none fits. Validation
+    checks and the simulator draws (``sim.replay.replay_arrays``) with these bounds."""
     return int(window[0] * n_rows), int(window[1] * n_rows) - max_steps - 1
 
 

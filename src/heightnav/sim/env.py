@@ -27,7 +27,7 @@ from ..maps.layout import MapLayout
 from .actions import N_ACTIONS
 from .dynamics import step_dynamics
 from .geometry import ray_table
-from .replay import ReplayArrays
+from .replay import ReplayArrays, replay_arrays
 from .rng import seed_state
 from .sensors import observe
 from .state import (
@@ -175,7 +175,7 @@ class BatchedNavEnv:
         self._layout_fields = tuple(self.layout)
         self.replay = self.cfg.replay_table()
         """The recorded people (an empty table without ``humans.replay``)."""
-        self._replay_fields = tuple(self.replay[:5])  # the arrays the kernels read
+        self._replay_fields = tuple(replay_arrays(self.replay, self.cfg))
 
     # ------------------------------------------------------------------ api
 

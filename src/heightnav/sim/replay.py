@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..config import replay_window
 from .jit import leaf
 from .rng import randint, uniform_range
 from .state import FALLBACK_NAMES
@@ -24,14 +25,25 @@ FB_ROBOT = FALLBACK_NAMES.index("robot_placement_failed")
 
 
 class ReplayArrays(NamedTuple):
-    """What the kernels read of a :class:`~heightnav.crowds.table.ReplayTable` (its
-    first five fields)."""
+    """What the kernels read: a :class:`~heightnav.crowds.table.ReplayTable`'s arrays and
+    each recording's range of episode start rows."""
 
     xy: np.ndarray
     vel: np.ndarray
     present: np.ndarray
     rows: np.ndarray
     flow: np.ndarray
+    starts: np.ndarray  # (R, 2) int64: first and last table row an episode may start at
+
+
+def replay_arrays(table, cfg) -> ReplayArrays:
+    """The kernels' view of a scenario's table; the start rows keep every episode inside
+    ``humans.replay.window`` (:func:`heightnav.config.replay_window`, the one rule)."""
+    starts = np.zeros((len(table.rows), 2), np.int64)
+    for k, (first, n_rows) in enumerate(table.rows):
+        lo, hi = replay_window(int(n_rows), cfg.humans.replay.window, cfg.world.max_steps)
+        starts[k] = first + lo, first + hi
+    return ReplayArrays(table.xy, table.vel, table.present, table.rows, table.flow, starts)
 
 
 @leaf
@@ -77,12 +89,7 @@ def place_robot_replay(S, P, R, b):
     placed = False
     for _t in range(P.robot_tries):
         scene = randint(rng, b, 0, R.rows.shape[0] - 1)
-        first = R.rows[scene, 0]
-        n_rows = R.rows[scene, 1]
-        # the window's start rows (config.replay_window: the same bounds, validated)
-        lo = int(P.replay_window_start * n_rows)
-        hi = int(P.replay_window_end * n_rows) - P.max_steps - 1
-        row0 = first + randint(rng, b, lo, hi)
+        row0 = randint(rng, b, R.starts[scene, 0], R.starts[scene, 1])
         fx = R.flow[scene, 0]
         fy = R.flow[scene, 1]
         if P.replay_path == PATH_ANY:

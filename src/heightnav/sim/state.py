@@ -142,8 +142,6 @@ class Params(NamedTuple):
     replay_offset: float
     replay_clearance: float
     replay_free_steps: int
-    replay_window_start: float  # fractions of each recording episodes are cut from
-    replay_window_end: float
 
 
 def make_params(cfg: ScenarioConfig) -> Params:
@@ -199,8 +197,6 @@ def make_params(cfg: ScenarioConfig) -> Params:
         replay_path=REPLAY_PATHS.index(h.replay.robot_path),
         replay_offset=h.replay.path_offset, replay_clearance=h.replay.start_clearance,
         replay_free_steps=int(round(h.replay.start_free_time / w.time_step)),
-        replay_window_start=float(h.replay.window[0]),
-        replay_window_end=float(h.replay.window[1]),
     )
 
 
