@@ -29,7 +29,7 @@ def test_all_shipped_scenarios_load_with_table_ii_counts():
         ({"world.arena_size": 3.0}, "arena"),
         ({"robot.kinematics": "tank"}, "robot.kinematics='tank'"),
         ({"world.max_steps": "long"}, "world.max_steps: expected an integer"),
-        ({"sensors.max_humans": 3}, "sensors.max_humans=3"),
+        ({"sensors.max_humans": -1}, "sensors.max_humans=-1"),
     ],
 )
 def test_bad_input_names_field_and_value(overrides, fragment):

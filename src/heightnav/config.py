@@ -296,7 +296,11 @@ class SensorConfig:
     ray towards its centre reaches it first (easier than the reference, which uses the
     scan rays alone, ``crowd_sim_tb2.py:79-82,415-434``)."""
     max_humans: int = 0
-    """Padded size of the human set; 0 means humans.count_max."""
+    """Size of the observed human set; 0 means every human an episode can hold
+    (``human_capacity``). A smaller set keeps the nearest ``max_humans`` detected humans,
+    as a tracker with a track limit does: the networks' cost then follows the cap, not
+    the crowd, and worlds with different crowd sizes share one observation shape (a
+    training mix, ``TrainConfig.mix``)."""
     position_noise_std: float = 0.0
     """Gaussian noise on observed human positions (m)."""
     velocity_noise_std: float = 0.0
@@ -830,10 +834,6 @@ def _validate(cfg: ScenarioConfig) -> None:
            "must be in (0, 360]")
     _check(s.num_rays >= 1, "sensors.num_rays", s.num_rays, "must be >= 1")
     _check(s.grid_size >= 1, "sensors.grid_size", s.grid_size, "must be >= 1")
-    if s.max_humans:
-        _check(s.max_humans >= cfg.human_capacity, "sensors.max_humans", s.max_humans,
-               f"smaller than the {cfg.human_capacity} humans an episode can hold: "
-               "humans would be dropped")
 
     if cfg.map.file:
         _validate_map(cfg)

@@ -65,6 +65,13 @@ class TrainConfig:
     """Scenario name or YAML path to train on."""
     scenario_overrides: list[str] = field(default_factory=list)
     """``section.field=value`` overrides of the scenario."""
+    mix: dict[str, float] = field(default_factory=dict)
+    """Other worlds trained on at once: scenario name or YAML path -> share of the envs
+    (on every worker); ``scenario`` runs the rest and is the one validation episodes,
+    the checkpoint's scenario and a shipped model's card name. Every world must observe
+    the same shapes: cap a larger crowd with ``sensors.max_humans`` in ``mix_overrides``."""
+    mix_overrides: list[str] = field(default_factory=list)
+    """``section.field=value`` overrides of every ``mix`` scenario."""
     policy: str = "height"
     """Registered network name (heightnav.policies.NETWORKS)."""
     policy_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -149,7 +156,26 @@ class TrainConfig:
         _check(self.policy in NETWORKS, "policy", self.policy,
                f"not a trainable network ({', '.join(NETWORKS)})")
         load_scenario(self.scenario, self.scenario_overrides)
+        self.mix_counts(self.num_envs)  # shares, and the worlds load
         return self
+
+    def mix_counts(self, envs: int) -> list[tuple[str, int]]:
+        """(scenario, envs) of each world of the run for ``envs`` envs (a worker's
+        share): ``scenario`` first, then ``mix`` in order. Each share must give a whole
+        number of envs, at least one."""
+        out = []
+        for name, share in self.mix.items():
+            _check(isinstance(share, int | float) and 0 < share < 1, f"mix.{name}", share,
+                   "must be a share of the envs in (0, 1)")
+            count = share * envs
+            _check(abs(count - round(count)) < 1e-9 and round(count) >= 1, f"mix.{name}",
+                   share, f"gives {count:g} of {envs} envs: must be a whole number >= 1")
+            load_scenario(name, self.mix_overrides)
+            out.append((name, int(round(count))))
+        rest = envs - sum(n for _, n in out)
+        _check(rest >= 1, "mix", self.mix, f"leaves {rest} of {envs} envs for "
+               f"{self.scenario!r}: the shares must sum to less than 1")
+        return [(self.scenario, rest), *out]
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

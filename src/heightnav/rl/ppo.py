@@ -38,6 +38,7 @@ from ..policies.astar import PlannerObservations
 from ..policies.base import RecurrentActorCritic
 from ..seeds import TRAIN_SEED_STRIDE, VALIDATION_SEED_BASE, WORKER_SEED_STRIDE
 from ..sim.env import BatchedNavEnv
+from ..sim.mixture import MixedNavEnv
 from ..sim.state import REWARD_TERMS
 from . import hardware
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
@@ -122,6 +123,8 @@ CSV_FIELDS = [
     "policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction",
     "explained_variance", "grad_norm", "rollout_s", "update_s",
 ]
+MIX_FIELDS = ["update", "timesteps", "scenario", "episodes", "success_rate",
+              "collision_rate", "timeout_rate"]
 EVAL_FIELDS = ["update", "timesteps", "episodes", "success_rate", "collision_rate",
                "timeout_rate", "nav_time", "path_length", "mean_return"]
 
@@ -187,9 +190,13 @@ class Trainer:
                                         if world > 1 else 0)
         if threads:
             torch.set_num_threads(threads)
-        overrides = [*cfg.scenario_overrides,
-                     *[f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()]]
-        self.scenario: ScenarioConfig = load_scenario(cfg.scenario, overrides)
+        # the sensors the network reads, in every world it trains in
+        policy_sensors = [f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()]
+        self.scenario: ScenarioConfig = load_scenario(
+            cfg.scenario, [*cfg.scenario_overrides, *policy_sensors])
+        self.mix_scenarios: dict[str, ScenarioConfig] = {
+            name: load_scenario(name, [*cfg.mix_overrides, *policy_sensors])
+            for name in cfg.mix}
         torch.manual_seed(cfg.seed)  # the same initial weights on every worker
         self.net: RecurrentActorCritic = make(cfg.policy, scenario=self.scenario,
                                               **cfg.policy_kwargs).to(self.device)
@@ -211,8 +218,7 @@ class Trainer:
             self._restore(ckpt)
         # observations with the A* waypoints / pure-pursuit sub-goals the network reads;
         # final_obs of a truncated episode carries its own (for the bootstrap below)
-        self.env = PlannerObservations.for_policy(
-            BatchedNavEnv(self.scenario, self.local_envs, autoreset=True), self.net)
+        self.env = self._make_env(cfg)
         keys = self.net.obs_keys
         shapes = {k: v for k, v in self.env.observation_shapes().items() if k in keys}
         self.buffer = RolloutBuffer(shapes, cfg.rollout_steps, self.local_envs,
@@ -227,6 +233,17 @@ class Trainer:
         # others in a collective it never joins)
         self._signal_received: int | None = None
         self._stop_signal: int | None = None
+
+    def _make_env(self, cfg: TrainConfig) -> Any:
+        """This worker's envs: of ``scenario``, or the worlds of ``mix`` side by side."""
+        parts = cfg.mix_counts(self.local_envs)
+        if len(parts) == 1:
+            return PlannerObservations.for_policy(
+                BatchedNavEnv(self.scenario, self.local_envs, autoreset=True), self.net)
+        worlds = [self.scenario, *self.mix_scenarios.values()]
+        return MixedNavEnv([
+            PlannerObservations.for_policy(BatchedNavEnv(sc, n, autoreset=True), self.net)
+            for sc, (_, n) in zip(worlds, parts, strict=True)])
 
     @staticmethod
     def _auto_workers(cfg: TrainConfig) -> int:
@@ -277,7 +294,7 @@ class Trainer:
             min(self.num_updates, self.update + max_updates)
         lead = self.rank == 0
         lock = helpers = None
-        csv_file = eval_file = tb = bar = None
+        csv_file = eval_file = mix_file = tb = bar = None
         old_handlers: dict = {}
         if lead:
             self.out.mkdir(parents=True, exist_ok=True)
@@ -288,7 +305,11 @@ class Trainer:
                 stray.unlink()
             cfg.save(self.out / "config.yaml")
             self.scenario.save(self.out / "scenario.yaml")
+            for k, sc in enumerate(self.mix_scenarios.values()):
+                sc.save(self.out / f"scenario_mix{k + 1}.yaml")  # the mix's worlds as run
             csv_file, csv_writer = self._open_csv("progress.csv", CSV_FIELDS)
+            if self.mix_scenarios:  # each world's rates of a mix, beside the mix's
+                mix_file, mix_writer = self._open_csv("progress_mix.csv", MIX_FIELDS)
             eval_file, eval_writer = self._open_csv("eval.csv", EVAL_FIELDS)
             tb = self._tensorboard()
             old_handlers = self._install_signal_handlers()
@@ -335,6 +356,9 @@ class Trainer:
                     if self.update % cfg.log_every == 0 or self.update == self.num_updates:
                         csv_writer.writerow(row)
                         csv_file.flush()
+                        if mix_file is not None:
+                            mix_writer.writerows(self._mix_rows())
+                            mix_file.flush()
                         if tb is not None:
                             for k, v in row.items():
                                 if k not in ("update", "timesteps") and _finite(v):
@@ -373,7 +397,7 @@ class Trainer:
                 self.save()
             if bar is not None:
                 bar.close()
-            for f in (csv_file, eval_file):
+            for f in (csv_file, eval_file, mix_file):
                 if f is not None:
                     f.close()
             if tb is not None:
@@ -678,6 +702,17 @@ class Trainer:
         row.update(losses)
         row["rollout_s"], row["update_s"] = rollout_s, update_s
         return row
+
+    def _mix_rows(self) -> list[dict[str, Any]]:
+        """Per world of a mix: the rates of its episodes in the recent window."""
+        rows = []
+        for name in [self.scenario.name, *(s.name for s in self.mix_scenarios.values())]:
+            eps = [r for r in self.recent if r.get("scenario") == name]
+            stats = summarize(eps) if eps else {}
+            rows.append({"update": self.update, "timesteps": self.global_step,
+                         "scenario": name, "episodes": len(eps),
+                         **{k: stats.get(k, float("nan")) for k in MIX_FIELDS[4:]}})
+        return rows
 
     def _open_csv(self, name: str, fields: list[str]):
         path = self.out / name

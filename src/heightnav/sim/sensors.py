@@ -10,8 +10,9 @@ Keys (shapes per env; all float32 except masks, which are bool):
     cloud); ray k points at ``theta + k * 2pi/R`` (robot frame, counter-clockwise from
     the heading). Misses read ``ray_range``.
 ``humans`` (M, 4)
-    Detected humans ``[px_i - px, py_i - py, vx_i, vy_i]`` (world frame), nearest first;
-    rows past the detected count are zero and masked out.
+    Detected humans ``[px_i - px, py_i - py, vx_i, vy_i]`` (world frame), nearest first,
+    at most M (``sensors.max_humans``: the farther detected ones are left out); rows past
+    the detected count are zero and masked out.
 ``human_mask`` (M,)
     True for a detected human. No dummy human, no fill value: use the mask.
 
@@ -121,9 +122,10 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
             n_seen += 1
         for i in range(H):
             detected[b, i] = False
-        for k in range(n_seen):
-            detected[b, order_i[k]] = True
         m = humans.shape[1]
+        # the observation holds the nearest m of them (sensors.max_humans caps the set)
+        for k in range(min(n_seen, m)):
+            detected[b, order_i[k]] = True
         for k in range(m):
             if k < n_seen:
                 i = order_i[k]
