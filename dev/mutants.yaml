@@ -196,3 +196,18 @@
   find: "if stamp - clock > self.stale_s:"
   replace: "if stamp - clock > 1e9:"
   tests: [tests/test_ros.py, tests/test_ros_faults.py]
+- id: human-cap-marks-all-detected
+  file: src/heightnav/sim/sensors.py
+  find: "for k in range(min(n_seen, m)):"
+  replace: "for k in range(n_seen):"
+  tests: [tests/test_mixture.py]
+- id: mixture-episode-env-not-offset
+  file: src/heightnav/sim/mixture.py
+  find: "\"env\": int(rec[\"env\"]) + int(self.offsets[k]),"
+  replace: "\"env\": int(rec[\"env\"]),"
+  tests: [tests/test_mixture.py]
+- id: mixture-final-obs-of-next-episode
+  file: src/heightnav/sim/mixture.py
+  find: "i.get(\"final_obs\", r[0])"
+  replace: "r[0]"
+  tests: [tests/test_mixture.py]

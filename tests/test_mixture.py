@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from heightnav.config import ConfigError, load_scenario
+from heightnav.eval.evaluate import select_checkpoint, training_worlds
 from heightnav.rl.checkpoint import load_checkpoint
 from heightnav.rl.config import load_train_config
 from heightnav.rl.ppo import Trainer
@@ -146,3 +147,13 @@ def test_training_on_a_mix_logs_each_world_and_resumes(tmp_path):
     total = list(csv.DictReader(open(out / "progress.csv")))[-1]
     assert int(rows[-1]["episodes"]) + int(rows[-2]["episodes"]) == min(
         100, int(total["episodes"]))
+    # the best of the last checkpoints is judged on every world of the run, as trained
+    best, scores = select_checkpoint(out, last=2, episodes=4, num_envs=4, progress=False)
+    assert [s["checkpoint"].rsplit("/", 1)[1] for s in scores] == [
+        "update_0000002.pt", "update_0000004.pt"]
+    for s in scores:
+        assert s["success_rate"] == pytest.approx(
+            0.75 * s["train:success_rate"] + 0.25 * s["replay_zara1:success_rate"])
+    (world, share), (mixed, mixed_share) = training_worlds(best)
+    assert (world.name, share, mixed.name, mixed_share) == ("train", 0.75, "replay_zara1", 0.25)
+    assert mixed.max_humans == 4 and mixed.world.max_steps == 30

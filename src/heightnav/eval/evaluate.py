@@ -124,12 +124,31 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
     return results
 
 
+def training_worlds(checkpoint: str | Path) -> list[tuple[Any, float]]:
+    """(scenario, share of the envs) of each world a checkpoint's run trained in: its
+    scenario, and those of its ``mix`` with the run's overrides and the network's
+    sensors."""
+    from ..config import load_scenario
+    from ..policies import sensor_overrides
+    from ..rl.checkpoint import load_checkpoint, network_from_checkpoint
+    from ..rl.config import load_train_config
+
+    data = load_checkpoint(checkpoint)
+    main = network_from_checkpoint(data, checkpoint)[1]
+    cfg = load_train_config(data["config"])
+    sensors = [f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()]
+    worlds = [(load_scenario(name, [*cfg.mix_overrides, *sensors]), share)
+              for name, share in cfg.mix.items()]
+    return [(main, 1.0 - sum(share for _, share in worlds)), *worlds]
+
+
 def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success",
                       episodes: int = 200, scenario: Any = None, num_envs: int = 50,
                       progress: bool = True) -> tuple[Path, list[dict[str, Any]]]:
     """The best of the last ``last`` numbered checkpoints of a run (the paper's
     protocol), judged on validation seeds (never the test seeds, so the reported test
-    numbers stay unbiased) of ``scenario``, by default the run's own training scenario.
+    numbers stay unbiased) of ``scenario``, by default the run's own training worlds (a
+    run with a ``mix``: the share-weighted mean over its worlds, as trained).
     ``metric``: success (highest success rate) or return."""
     from ..seeds import VALIDATION_SEED_BASE
 
@@ -143,17 +162,21 @@ def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success
     key = "success_rate" if metric == "success" else "mean_return"
     seeds = VALIDATION_SEED_BASE + 500_000 + np.arange(episodes)
     scores = []
-    if scenario is None:
-        from ..rl.checkpoint import load_policy
-
-        scenario = load_policy(candidates[-1])[1]
+    worlds = training_worlds(candidates[-1]) if scenario is None else [(scenario, 1.0)]
     for path in candidates:
-        pol, cfg, _ = _build(str(path), scenario)
-        summary = summarize(run_episodes(pol, cfg, seeds, num_envs=num_envs,
-                                         shortest_paths=False))
-        scores.append({"checkpoint": str(path), key: summary[key]})
+        row: dict[str, Any] = {"checkpoint": str(path), key: 0.0}
+        for world, share in worlds:
+            pol, cfg, _ = _build(str(path), world)
+            summary = summarize(run_episodes(pol, cfg, seeds, num_envs=num_envs,
+                                             shortest_paths=False))
+            row[key] += share * summary[key]
+            if len(worlds) > 1:
+                row[f"{cfg.name}:{key}"] = summary[key]
+        scores.append(row)
         if progress:
-            print(f"  {path.name}: {key} {summary[key]:.3f} on {episodes} validation episodes")
+            each = "".join(f", {k.split(':')[0]} {v:.3f}" for k, v in row.items() if ":" in k)
+            print(f"  {path.name}: {key} {row[key]:.3f}{each} on {episodes} validation "
+                  "episodes" + (" per world" if len(worlds) > 1 else ""))
     best = max(range(len(scores)), key=lambda i: (scores[i][key], i))
     return candidates[best], scores
 
