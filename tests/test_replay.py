@@ -171,6 +171,38 @@ def test_a_replay_episode_is_a_function_of_its_seed():
     assert a.state.replay_row[1] == b.state.replay_row[1]
 
 
+def test_keep_fraction_thins_the_recorded_crowd_on_its_recorded_paths():
+    n = 200
+    env = BatchedNavEnv("replay_univ", n, overrides={"humans.replay.keep_fraction": 0.3})
+    again = BatchedNavEnv("replay_univ", n, overrides={"humans.replay.keep_fraction": 0.3})
+    env.reset(seed=21)
+    again.reset(seed=21)
+    s, r, p = env.state, env.replay, env.params
+    keep = s.replay_keep.copy()
+    np.testing.assert_array_equal(keep, again.state.replay_keep)  # drawn from the seed
+    # each slot kept with probability 0.3: 200 x 61 draws, 5 sigma either way
+    slots = keep.size
+    assert abs(keep.sum() - 0.3 * slots) < 5 * np.sqrt(0.21 * slots)
+    near = p.human_radius + p.robot_radius + p.replay_clearance
+    rng = np.random.default_rng(2)
+    for step in range(40):
+        rows = s.replay_row + s.step
+        # active exactly where the recording has somebody in a kept slot, where it has them
+        np.testing.assert_array_equal(s.active[:, :-1], r.present[rows] & keep)
+        act = s.active[:, :-1]
+        np.testing.assert_array_equal(s.pos[:, :-1][act], r.xy[rows][act])
+        if step == 0:
+            for b in range(n):  # the start is free of the kept people only
+                people = s.pos[b, :-1][act[b]]
+                assert np.all(np.linalg.norm(people - s.pos[b, -1], axis=1) >= near)
+        env.step(rng.integers(0, 9, n))
+        ended = s.step == 0
+        keep[ended] = s.replay_keep[ended]  # autoreset: new episodes draw again
+    full = BatchedNavEnv("replay_univ", 4)
+    full.reset(seed=21)
+    assert full.state.replay_keep.all()
+
+
 def test_interval_colouring_keeps_people_of_a_slot_apart_with_the_fewest_slots():
     rnd = random.Random(0)
     for _ in range(50):
@@ -193,6 +225,8 @@ def test_interval_colouring_keeps_people_of_a_slot_apart_with_the_fewest_slots()
     ({"humans.replay.scenes": ["atlantis"]}, "humans.replay.scenes[0]"),
     ({"humans.replay.robot_path": "diagonal"}, "humans.replay.robot_path"),
     ({"humans.replay.playback_rate": 0.0}, "humans.replay.playback_rate"),
+    ({"humans.replay.keep_fraction": 0.0}, "humans.replay.keep_fraction"),
+    ({"humans.replay.keep_fraction": 1.5}, "humans.replay.keep_fraction"),
     ({"world.max_steps": 100000}, "humans.replay"),  # longer than the recording
     ({"humans.replay.window": [0.5, 0.51]}, "humans.replay"),  # a window too short
     ({"humans.replay.window": [0.6, 0.4]}, "humans.replay.window"),

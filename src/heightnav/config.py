@@ -102,6 +102,11 @@ class ReplayConfig:
     (up to ``robot.max_placement_tries`` times, then counted as robot_placement_failed)."""
     start_free_time: float = 1.0
     """See ``start_clearance`` (s)."""
+    keep_fraction: float = 1.0
+    """Share of the recorded people in an episode: each slot of the table (a sequence of
+    people, one after another) is kept with this probability, drawn from the episode's
+    seed; below 1 a thinner crowd on the recorded paths (e.g. a training world from a
+    dense recording). 1 draws nothing."""
 
     @property
     def enabled(self) -> bool:
@@ -895,6 +900,8 @@ def _validate_replay(cfg: ScenarioConfig) -> None:
         _check(isinstance(fps, (int, float)) and not isinstance(fps, bool) and fps > 0,
                f"humans.replay.files[{path!r}]", fps, "frames per second must be > 0")
     _check(r.playback_rate > 0, "humans.replay.playback_rate", r.playback_rate, "must be > 0")
+    _check(0 < r.keep_fraction <= 1, "humans.replay.keep_fraction", r.keep_fraction,
+           "must be in (0, 1]")
     _check(len(r.window) == 2 and all(isinstance(v, (int, float)) for v in r.window)
            and 0.0 <= r.window[0] < r.window[1] <= 1.0, "humans.replay.window", r.window,
            "expected [start, end], fractions of each recording with 0 <= start < end <= 1")

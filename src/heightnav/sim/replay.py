@@ -51,7 +51,7 @@ def replay_people(S, P, R, b):
     """Env b's humans at its current row of the table."""
     row = S.replay_row[b] + S.step[b]
     for i in range(R.present.shape[1]):
-        here = R.present[row, i]
+        here = R.present[row, i] and S.replay_keep[b, i]
         S.active[b, i] = here
         if here:
             S.pos[b, i, 0] = R.xy[row, i, 0]
@@ -64,13 +64,14 @@ def replay_people(S, P, R, b):
 
 
 @leaf
-def _start_is_free(P, R, row0, x, y):
-    """Nobody within the start clearance of (x, y) from row0 for the free steps."""
+def _start_is_free(P, R, keep, row0, x, y):
+    """Nobody (of the kept slots) within the start clearance of (x, y) from row0 for the
+    free steps."""
     near = P.human_radius + P.robot_radius + P.replay_clearance
     for k in range(P.replay_free_steps + 1):
         row = row0 + k
         for i in range(R.present.shape[1]):
-            if not R.present[row, i]:
+            if not (R.present[row, i] and keep[i]):
                 continue
             if (R.xy[row, i, 0] - x) ** 2 + (R.xy[row, i, 1] - y) ** 2 < near * near:
                 return False
@@ -87,6 +88,10 @@ def place_robot_replay(S, P, R, b):
     sx = sy = gx = gy = 0.0
     row0 = 0
     placed = False
+    keep = S.replay_keep[b]
+    for i in range(H):
+        # no draw at 1: the episodes of a full recording stay those of before
+        keep[i] = P.replay_keep >= 1.0 or uniform_range(rng, b, 0.0, 1.0) < P.replay_keep
     for _t in range(P.robot_tries):
         scene = randint(rng, b, 0, R.rows.shape[0] - 1)
         row0 = randint(rng, b, R.starts[scene, 0], R.starts[scene, 1])
@@ -112,7 +117,7 @@ def place_robot_replay(S, P, R, b):
         gy = my + 0.5 * dist * dy
         if max(abs(sx), abs(sy), abs(gx), abs(gy)) > lim:
             continue
-        if _start_is_free(P, R, row0, sx, sy):
+        if _start_is_free(P, R, keep, row0, sx, sy):
             placed = True
             break
     if not placed:

@@ -142,6 +142,7 @@ class Params(NamedTuple):
     replay_offset: float
     replay_clearance: float
     replay_free_steps: int
+    replay_keep: float
 
 
 def make_params(cfg: ScenarioConfig) -> Params:
@@ -197,6 +198,7 @@ def make_params(cfg: ScenarioConfig) -> Params:
         replay_path=REPLAY_PATHS.index(h.replay.robot_path),
         replay_offset=h.replay.path_offset, replay_clearance=h.replay.start_clearance,
         replay_free_steps=int(round(h.replay.start_free_time / w.time_step)),
+        replay_keep=h.replay.keep_fraction,
     )
 
 
@@ -246,6 +248,7 @@ class State(NamedTuple):
     circle_world: np.ndarray  # (B, C, 2) obstacle circles (world frame; C = 0 when off)
     n_circle_world: np.ndarray  # (B,)
     replay_row: np.ndarray  # (B,) int: table row of step 0 (humans.replay)
+    replay_keep: np.ndarray  # (B, H) bool: the table slots in this episode (keep_fraction)
 
 
 def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
@@ -280,4 +283,5 @@ def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
                                else 0, 2)),
         n_circle_world=np.zeros(b, np.int64),
         replay_row=np.zeros(b, np.int64),
+        replay_keep=np.zeros((b, n_h), np.bool_),
     )
