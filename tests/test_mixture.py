@@ -127,6 +127,18 @@ def test_mix_shares_are_checked():
     with pytest.raises(ConfigError, match="nowhere"):
         _mix_config(mix={"nowhere": 0.25})
     assert _mix_config().mix_counts(8) == [("train", 6), ("replay_zara1", 2)]
+    # a world of its own name: a scenario with overrides of its own
+    two = _mix_config(mix={"replay_zara1": 0.25, "zara1_fast": {
+        "scenario": "replay_zara1", "share": 0.25,
+        "overrides": ["humans.replay.playback_rate=1.5"]}})
+    assert [(w.name, share, w.humans.replay.playback_rate, w.max_humans)
+            for w, share in two.mix_worlds()] == [
+        ("replay_zara1", 0.25, 1.0, 4), ("zara1_fast", 0.25, 1.5, 4)]
+    assert two.mix_counts(8) == [("train", 4), ("replay_zara1", 2), ("zara1_fast", 2)]
+    with pytest.raises(ConfigError, match=r"mix.fast=.*unknown keys \['shares'\]"):
+        _mix_config(mix={"fast": {"scenario": "replay_zara1", "shares": 0.25}})
+    with pytest.raises(ConfigError, match=r"mix.fast=None: must be a share"):
+        _mix_config(mix={"fast": {"scenario": "replay_zara1"}})
 
 
 def test_training_on_a_mix_logs_each_world_and_resumes(tmp_path):

@@ -128,7 +128,6 @@ def training_worlds(checkpoint: str | Path) -> list[tuple[Any, float]]:
     """(scenario, share of the envs) of each world a checkpoint's run trained in: its
     scenario, and those of its ``mix`` with the run's overrides and the network's
     sensors."""
-    from ..config import load_scenario
     from ..policies import sensor_overrides
     from ..rl.checkpoint import load_checkpoint, network_from_checkpoint
     from ..rl.config import load_train_config
@@ -136,9 +135,7 @@ def training_worlds(checkpoint: str | Path) -> list[tuple[Any, float]]:
     data = load_checkpoint(checkpoint)
     main = network_from_checkpoint(data, checkpoint)[1]
     cfg = load_train_config(data["config"])
-    sensors = [f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()]
-    worlds = [(load_scenario(name, [*cfg.mix_overrides, *sensors]), share)
-              for name, share in cfg.mix.items()]
+    worlds = cfg.mix_worlds([f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()])
     return [(main, 1.0 - sum(share for _, share in worlds)), *worlds]
 
 

@@ -45,18 +45,34 @@ def plot_learning_curve(run_csv: str | Path, out: str | Path,
                        ("timeout_rate", "tab:orange")):
         sx, sy = _read_curve(run_csv, "timesteps", key)
         ax_s.plot(sx, sy, label=key.replace("_rate", ""), color=color)
+    # a training mix (progress_mix.csv): each world's success, dashed
+    mix_csv = Path(run_csv).parent / "progress_mix.csv"
+    if mix_csv.exists():
+        with open(mix_csv, newline="") as f:
+            rows = list(csv.DictReader(f))
+        for k, name in enumerate(dict.fromkeys(r["scenario"] for r in rows)):
+            pts = [(float(r["timesteps"]), float(r["success_rate"])) for r in rows
+                   if r["scenario"] == name and r["success_rate"] not in ("", "nan")]
+            ax_s.plot([p[0] for p in pts], [p[1] for p in pts], ls="--", lw=1,
+                      color=("tab:olive", "tab:purple", "tab:cyan", "tab:brown")[k % 4],
+                      label=f"success in {name}")
     ax_s.set_xlabel("environment steps")
     ax_s.set_ylabel("rate over recent training episodes")
     ax_s.set_ylim(0, 1)
-    ax_s.legend()
+    ax_s.legend(fontsize=8)
     ax_s.grid(alpha=0.3)
     config = Path(run_csv).parent / "config.yaml"
-    scenario = "train"
+    scenario, mix = "train", {}
     if config.exists():
         import yaml
 
-        scenario = (yaml.safe_load(config.read_text()) or {}).get("scenario", scenario)
-    title = f"Training on scenario {scenario!r} (paper reward"
+        data = yaml.safe_load(config.read_text()) or {}
+        scenario, mix = data.get("scenario", scenario), data.get("mix") or {}
+    title = f"Training on scenario {scenario!r}"
+    if mix:
+        title += f" ({1 - sum(mix.values()):.0%} of the envs) + " + ", ".join(
+            f"{name!r} ({share:.0%})" for name, share in mix.items())
+    title += " (paper reward"
     title += ("; the reference curve uses its own reward variant)" if reference_csv
               else ")")
     fig.suptitle(title, fontsize=9)

@@ -65,13 +65,15 @@ class TrainConfig:
     """Scenario name or YAML path to train on."""
     scenario_overrides: list[str] = field(default_factory=list)
     """``section.field=value`` overrides of the scenario."""
-    mix: dict[str, float] = field(default_factory=dict)
-    """Other worlds trained on at once: scenario name or YAML path -> share of the envs
-    (on every worker); ``scenario`` runs the rest and is the one validation episodes,
-    the checkpoint's scenario and a shipped model's card name. Every world must observe
-    the same shapes: cap a larger crowd with ``sensors.max_humans`` in ``mix_overrides``."""
+    mix: dict[str, Any] = field(default_factory=dict)
+    """Other worlds trained on at once, each with its share of the envs (on every
+    worker): ``{replay_univ3: 0.25}`` (scenario name or YAML path -> share), or a world
+    of its own name, ``{univ3_fast: {scenario: replay_univ3, share: 0.25, overrides:
+    [humans.replay.playback_rate=1.5]}}``. ``scenario`` runs the rest and is the one of
+    validation episodes and of the checkpoint. Every world must observe the same shapes:
+    cap a larger crowd with ``sensors.max_humans`` (``mix_overrides``)."""
     mix_overrides: list[str] = field(default_factory=list)
-    """``section.field=value`` overrides of every ``mix`` scenario."""
+    """``section.field=value`` overrides of every ``mix`` world (before its own)."""
     policy: str = "height"
     """Registered network name (heightnav.policies.NETWORKS)."""
     policy_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -159,19 +161,38 @@ class TrainConfig:
         self.mix_counts(self.num_envs)  # shares, and the worlds load
         return self
 
+    def mix_worlds(self, extra: list[str] | None = None) -> list[tuple[Any, float]]:
+        """(scenario config, share) of each ``mix`` world, in order, named by its key;
+        ``extra`` overrides come last (e.g. the network's sensors)."""
+        out = []
+        for name, entry in self.mix.items():
+            spec = entry if isinstance(entry, dict) else {"scenario": name, "share": entry}
+            unknown = set(spec) - {"scenario", "share", "overrides"}
+            _check(not unknown, f"mix.{name}", entry,
+                   f"unknown keys {sorted(unknown)}: use scenario, share, overrides")
+            share = spec.get("share")
+            _check(isinstance(share, int | float) and not isinstance(share, bool)
+                   and 0 < share < 1, f"mix.{name}", share,
+                   "must be a share of the envs in (0, 1)")
+            own = spec.get("overrides", [])
+            _check(isinstance(own, list), f"mix.{name}.overrides", own,
+                   "must be a list of section.field=value")
+            world = load_scenario(spec.get("scenario", name),
+                                  [*self.mix_overrides, *own, *(extra or [])])
+            out.append((dataclasses.replace(world, name=name), float(share)))
+        return out
+
     def mix_counts(self, envs: int) -> list[tuple[str, int]]:
-        """(scenario, envs) of each world of the run for ``envs`` envs (a worker's
+        """(world name, envs) of each world of the run for ``envs`` envs (a worker's
         share): ``scenario`` first, then ``mix`` in order. Each share must give a whole
         number of envs, at least one."""
         out = []
-        for name, share in self.mix.items():
-            _check(isinstance(share, int | float) and 0 < share < 1, f"mix.{name}", share,
-                   "must be a share of the envs in (0, 1)")
+        for world, share in self.mix_worlds():
             count = share * envs
-            _check(abs(count - round(count)) < 1e-9 and round(count) >= 1, f"mix.{name}",
-                   share, f"gives {count:g} of {envs} envs: must be a whole number >= 1")
-            load_scenario(name, self.mix_overrides)
-            out.append((name, int(round(count))))
+            _check(abs(count - round(count)) < 1e-9 and round(count) >= 1,
+                   f"mix.{world.name}", share,
+                   f"gives {count:g} of {envs} envs: must be a whole number >= 1")
+            out.append((world.name, int(round(count))))
         rest = envs - sum(n for _, n in out)
         _check(rest >= 1, "mix", self.mix, f"leaves {rest} of {envs} envs for "
                f"{self.scenario!r}: the shares must sum to less than 1")

@@ -195,8 +195,7 @@ class Trainer:
         self.scenario: ScenarioConfig = load_scenario(
             cfg.scenario, [*cfg.scenario_overrides, *policy_sensors])
         self.mix_scenarios: dict[str, ScenarioConfig] = {
-            name: load_scenario(name, [*cfg.mix_overrides, *policy_sensors])
-            for name in cfg.mix}
+            world.name: world for world, _ in cfg.mix_worlds(policy_sensors)}
         torch.manual_seed(cfg.seed)  # the same initial weights on every worker
         self.net: RecurrentActorCritic = make(cfg.policy, scenario=self.scenario,
                                               **cfg.policy_kwargs).to(self.device)
@@ -706,7 +705,7 @@ class Trainer:
     def _mix_rows(self) -> list[dict[str, Any]]:
         """Per world of a mix: the rates of its episodes in the recent window."""
         rows = []
-        for name in [self.scenario.name, *(s.name for s in self.mix_scenarios.values())]:
+        for name in [self.scenario.name, *self.mix_scenarios]:
             eps = [r for r in self.recent if r.get("scenario") == name]
             stats = summarize(eps) if eps else {}
             rows.append({"update": self.update, "timesteps": self.global_step,
