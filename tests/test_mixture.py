@@ -88,6 +88,15 @@ def test_a_mix_steps_each_world_as_it_steps_alone():
         else:
             assert "final_obs" not in info
     assert ended >= 7  # every env ended an episode at least once (max_steps 40)
+    mask = np.array([1, 0, 1, 0, 1, 1, 0], bool)
+    seeds = np.arange(500, 507)
+    obs = mix.reset_envs(mask, seeds)
+    solo = [env.reset_envs(mask[o:o + w[1]], seeds[o:o + w[1]]) for env, w, o in
+            zip(alone, worlds, [0, 3, 5], strict=True)]
+    for k in obs:
+        np.testing.assert_array_equal(obs[k], np.concatenate([s[k] for s in solo]))
+    with pytest.raises(ValueError, match=r"shape \(7,\)"):
+        mix.reset_envs(mask[:3], seeds[:3])
 
 
 def test_a_mix_refuses_worlds_that_observe_different_shapes():

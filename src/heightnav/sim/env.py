@@ -128,6 +128,16 @@ def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], 
     return shapes
 
 
+def reset_arrays(num_envs: int, mask: Any, seeds: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``reset_envs``'s mask and seeds as arrays, each of shape (num_envs,) or refused."""
+    mask = np.asarray(mask, np.bool_)
+    seeds = np.asarray(seeds, np.int64)
+    if mask.shape != (num_envs,) or seeds.shape != (num_envs,):
+        raise ValueError(f"mask and seeds must have shape ({num_envs},), got "
+                         f"{mask.shape} and {seeds.shape}")
+    return mask, seeds
+
+
 class BatchedNavEnv:
     """``num_envs`` environments of one scenario in structure-of-arrays form."""
 
@@ -198,11 +208,7 @@ class BatchedNavEnv:
 
     def reset_envs(self, mask: np.ndarray, seeds: np.ndarray) -> dict[str, np.ndarray]:
         """Start new episodes only in the envs with ``mask`` (B,) from ``seeds`` (B,)."""
-        mask = np.asarray(mask, np.bool_)
-        seeds = np.asarray(seeds, np.int64)
-        if mask.shape != (self.num_envs,) or seeds.shape != (self.num_envs,):
-            raise ValueError(f"mask and seeds must have shape ({self.num_envs},), got "
-                             f"{mask.shape} and {seeds.shape}")
+        mask, seeds = reset_arrays(self.num_envs, mask, seeds)
         self._reset_masked(mask, seeds)
         return self._copy_obs()
 

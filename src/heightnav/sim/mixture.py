@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from .env import reset_arrays
+
 
 def _shapes(env: Any) -> dict[str, tuple[tuple[int, ...], Any]]:
     if hasattr(env, "observation_shapes"):
@@ -88,11 +90,7 @@ class MixedNavEnv:
         return self._concat([o for o, _ in results]), info
 
     def reset_envs(self, mask: np.ndarray, seeds: np.ndarray) -> dict[str, np.ndarray]:
-        mask = np.asarray(mask, np.bool_)
-        seeds = np.asarray(seeds, np.int64)
-        if mask.shape != (self.num_envs,) or seeds.shape != (self.num_envs,):
-            raise ValueError(f"mask and seeds must have shape ({self.num_envs},), got "
-                             f"{mask.shape} and {seeds.shape}")
+        mask, seeds = reset_arrays(self.num_envs, mask, seeds)
         return self._concat([env.reset_envs(m, s) for env, m, s in zip(
             self.envs, self._parts(mask), self._parts(seeds), strict=True)])
 
