@@ -158,12 +158,12 @@ class TrainConfig:
         _check(self.policy in NETWORKS, "policy", self.policy,
                f"not a trainable network ({', '.join(NETWORKS)})")
         load_scenario(self.scenario, self.scenario_overrides)
-        self.mix_counts(self.num_envs)  # shares, and the worlds load
+        self.mix_worlds()  # the worlds load
+        self.mix_counts(self.num_envs)
         return self
 
-    def mix_worlds(self, extra: list[str] | None = None) -> list[tuple[Any, float]]:
-        """(scenario config, share) of each ``mix`` world, in order, named by its key;
-        ``extra`` overrides come last (e.g. the network's sensors)."""
+    def _mix_specs(self) -> list[tuple[str, str, float, list[str]]]:
+        """(world name, scenario, share, own overrides) of each ``mix`` entry, checked."""
         out = []
         for name, entry in self.mix.items():
             spec = entry if isinstance(entry, dict) else {"scenario": name, "share": entry}
@@ -177,22 +177,27 @@ class TrainConfig:
             own = spec.get("overrides", [])
             _check(isinstance(own, list), f"mix.{name}.overrides", own,
                    "must be a list of section.field=value")
-            world = load_scenario(spec.get("scenario", name),
-                                  [*self.mix_overrides, *own, *(extra or [])])
-            out.append((dataclasses.replace(world, name=name), float(share)))
+            out.append((name, spec.get("scenario", name), float(share), own))
         return out
+
+    def mix_worlds(self, extra: list[str] | None = None) -> list[tuple[Any, float]]:
+        """(scenario config, share) of each ``mix`` world, in order, named by its key;
+        ``extra`` overrides come last (e.g. the network's sensors)."""
+        return [(dataclasses.replace(load_scenario(
+            scenario, [*self.mix_overrides, *own, *(extra or [])]), name=name), share)
+            for name, scenario, share, own in self._mix_specs()]
 
     def mix_counts(self, envs: int) -> list[tuple[str, int]]:
         """(world name, envs) of each world of the run for ``envs`` envs (a worker's
         share): ``scenario`` first, then ``mix`` in order. Each share must give a whole
         number of envs, at least one."""
         out = []
-        for world, share in self.mix_worlds():
+        for name, _, share, _ in self._mix_specs():
             count = share * envs
             _check(abs(count - round(count)) < 1e-9 and round(count) >= 1,
-                   f"mix.{world.name}", share,
+                   f"mix.{name}", share,
                    f"gives {count:g} of {envs} envs: must be a whole number >= 1")
-            out.append((world.name, int(round(count))))
+            out.append((name, int(round(count))))
         rest = envs - sum(n for _, n in out)
         _check(rest >= 1, "mix", self.mix, f"leaves {rest} of {envs} envs for "
                f"{self.scenario!r}: the shares must sum to less than 1")
