@@ -54,8 +54,7 @@ def test_a_mix_steps_each_world_as_it_steps_alone():
     worlds = [("train", 3, SHORT), ("replay_zara1", 2, cap), ("social_force_crowd", 2, SHORT)]
     mix = MixedNavEnv([_solo(*w) for w in worlds])
     alone = [_solo(*w) for w in worlds]
-    assert mix.num_envs == 7 and mix.scenario_of(0) == "train"
-    assert mix.scenario_of(3) == "replay_zara1" and mix.scenario_of(6) == "social_force_crowd"
+    assert mix.num_envs == 7 and mix.offsets.tolist() == [0, 3, 5, 7]
     seeds = np.arange(100, 107)
     obs, info = mix.reset(seeds=seeds)
     solo = [env.reset(seeds=seeds[o:o + w[1]])[0] for env, w, o in

@@ -392,9 +392,7 @@ class PlannerObservations:
 
     def observation_shapes(self) -> dict[str, tuple[tuple[int, ...], Any]]:
         """The env's observation shapes plus those of the planner keys."""
-        from ..sim.env import observation_shapes
-
-        shapes = dict(observation_shapes(self.env.cfg))
+        shapes = self.env.observation_shapes()
         shapes.update({k: PLANNER_SHAPES[k] for k in self.keys})
         return shapes
 

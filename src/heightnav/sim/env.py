@@ -189,6 +189,10 @@ class BatchedNavEnv:
 
     # ------------------------------------------------------------------ api
 
+    def observation_shapes(self) -> dict[str, tuple[tuple[int, ...], Any]]:
+        """Observation key -> (per-env shape, dtype)."""
+        return dict(self.obs_shapes)
+
     def reset(self, seed: int | None = None, seeds: np.ndarray | list[int] | None = None
               ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Start a new episode in every env; returns (obs, info)."""

@@ -21,12 +21,6 @@ import numpy as np
 from .env import reset_arrays
 
 
-def _shapes(env: Any) -> dict[str, tuple[tuple[int, ...], Any]]:
-    if hasattr(env, "observation_shapes"):
-        return dict(env.observation_shapes())
-    return dict(env.obs_shapes)
-
-
 class MixedNavEnv:
     """Sub-batches of envs of different scenarios stepped as one batch (autoreset as
     each sub-batch does). ``cfg`` is the first sub-batch's scenario."""
@@ -36,9 +30,9 @@ class MixedNavEnv:
             raise ValueError("a mix needs at least one env")
         self.envs = list(envs)
         self.names = [e.cfg.name for e in self.envs]
-        first = _shapes(self.envs[0])
+        first = self.envs[0].observation_shapes()
         for env in self.envs[1:]:
-            shapes = _shapes(env)
+            shapes = env.observation_shapes()
             if shapes.keys() != first.keys():
                 raise ValueError(
                     f"worlds {self.names[0]!r} and {env.cfg.name!r} observe different keys: "
@@ -52,18 +46,13 @@ class MixedNavEnv:
                         f"with shape {shape} vs {shapes[key][0]}: a mix needs one "
                         f"observation shape{hint}")
         self._shapes = first
-        self.sizes = np.array([e.num_envs for e in self.envs], np.int64)
-        self.offsets = np.concatenate([[0], np.cumsum(self.sizes)])
+        self.offsets = np.cumsum([0, *(e.num_envs for e in self.envs)])
         self.num_envs = int(self.offsets[-1])
         self.num_actions = self.envs[0].num_actions
         self.cfg = self.envs[0].cfg
 
     def observation_shapes(self) -> dict[str, tuple[tuple[int, ...], Any]]:
         return dict(self._shapes)
-
-    def scenario_of(self, b: int) -> str:
-        """The scenario name of env ``b`` of the mix."""
-        return self.names[int(np.searchsorted(self.offsets, b, side="right")) - 1]
 
     def _parts(self, x: np.ndarray) -> list[np.ndarray]:
         return [x[self.offsets[k]:self.offsets[k + 1]] for k in range(len(self.envs))]

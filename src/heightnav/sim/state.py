@@ -134,7 +134,6 @@ class Params(NamedTuple):
     center_ray: bool
     pos_noise: float
     vel_noise: float
-    max_obs_humans: int
     circle_spacing: float
     # recorded people (humans.replay)
     replay: bool
@@ -193,7 +192,7 @@ def make_params(cfg: ScenarioConfig) -> Params:
         detect_max=s.detection_range_max, occlusion=s.occlusion,
         center_ray=s.detection_center_ray,
         pos_noise=s.position_noise_std, vel_noise=s.velocity_noise_std,
-        max_obs_humans=cfg.max_humans, circle_spacing=s.obstacle_circle_spacing,
+        circle_spacing=s.obstacle_circle_spacing,
         replay=h.replay.enabled,
         replay_path=REPLAY_PATHS.index(h.replay.robot_path),
         replay_offset=h.replay.path_offset, replay_clearance=h.replay.start_clearance,
