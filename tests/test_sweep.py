@@ -185,3 +185,23 @@ def test_the_grid_on_a_real_local_ray_cluster(tmp_path):
         assert proc.returncode == 0 and log.count("finished, skipped") == 2, log
     finally:
         subprocess.run(["ray", "stop", "--force"], env=env, capture_output=True, timeout=120)
+
+
+def test_the_grid_order_sets_the_run_order_and_never_the_names(tmp_path):
+    from heightnav.sweep import load_spec, trials
+
+    _base(tmp_path)
+    spec = tmp_path / "seed_major.yaml"  # key order kept (the helper sorts keys)
+    spec.write_text(yaml.safe_dump({"base": "base.yaml", "grid": {
+        "seed": [0, 1], "policy": ["height", "homogat"]}}, sort_keys=False))
+    seed_major = trials(load_spec(spec), tmp_path)
+    assert [t.name for t in seed_major] == ["height-seed0", "homogat-seed0",
+                                            "height-seed1", "homogat-seed1"]
+    policy_major = trials(load_spec(_spec(tmp_path, {"policy": ["height", "homogat"],
+                                                     "seed": [0, 1]})), tmp_path)
+    assert [t.name for t in policy_major] == ["height-seed0", "height-seed1",
+                                              "homogat-seed0", "homogat-seed1"]
+    # each name's overrides are its own trial's
+    for t in seed_major:
+        policy, seed = t.name.split("-seed")
+        assert f"policy={policy}" in t.overrides and f"seed={seed}" in t.overrides

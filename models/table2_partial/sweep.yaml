@@ -1,5 +1,9 @@
 base: /work/main/src/heightnav/configs/height.yaml
 grid:
+  seed:
+  - 0
+  - 1
+  - 2
   policy:
   - height
   - homogat
@@ -9,10 +13,6 @@ grid:
   - height_no_attn
   - height_rh
   - height_hh
-  seed:
-  - 0
-  - 1
-  - 2
   set:
     total_steps:
     - 20000000

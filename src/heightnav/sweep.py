@@ -129,7 +129,12 @@ def load_spec(path: str | Path) -> dict[str, Any]:
 
 def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
     """The grid's trials in a stable order, each with its ``--set`` overrides; every one is
-    checked against the training schema now (a typo fails before any run starts)."""
+    checked against the training schema now (a typo fails before any run starts).
+
+    Trials run in the grid's order, the first axis varying slowest: list ``seed`` before
+    ``policy`` to train seed 0 of every method before any second seed (a table with one
+    seed per row is then complete early in a long sweep). The order does not change the
+    names: policy, seed, then the other axes that vary, as listed."""
     from .rl.config import load_train_config
 
     grid = dict(spec.get("grid") or {})
@@ -142,6 +147,7 @@ def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
         # the name shows the axes that vary (and always the policy and the seed)
         named = [(k, v) for (k, v), (_, values) in zip(pairs, axes, strict=True)
                  if len(values) > 1 or k in ("policy", "seed")]
+        named.sort(key=lambda kv: {"policy": 0, "seed": 1}.get(kv[0], 2))  # stable
         name = "-".join(_name_part(k, v) for k, v in named) or "run"
         try:
             load_train_config(spec.get("base"), overrides)

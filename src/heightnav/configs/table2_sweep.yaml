@@ -3,12 +3,15 @@
 # setting and the report. Run it with
 #   heightnav sweep configs/table2_sweep.yaml --out runs/table2 --max-parallel 1
 # and again after any interruption (finished trials are skipped, the others resume);
-# `heightnav sweep runs/table2 --status` shows where it stands. 8 methods x 3 seeds x 2e7
-# steps is ~24 x 0.6 h on a 2-core machine at ~10k env-steps/s.
+# `heightnav sweep runs/table2 --status` shows where it stands. `seed` is listed first, so
+# seed 0 of every method trains before any second seed: a one-seed Table II is complete
+# after 8 trials. Cost on the 2-core dev machine: the paper-size HEIGHT ran 5.2e6 steps in
+# 1,730 s with other jobs beside it (~3,000 env-steps/s; ~5,000 at the end, alone), so
+# 1.1-1.9 h per 2e7-step trial and ~27-45 h for the 24.
 base: height.yaml
 grid:
-  policy: [height, homogat, dsrnn, astar_cnn, drl_vo, height_no_attn, height_rh, height_hh]
   seed: [0, 1, 2]
+  policy: [height, homogat, dsrnn, astar_cnn, drl_vo, height_no_attn, height_rh, height_hh]
   set:
     total_steps: [20000000]
     # height.yaml's network sizes are HEIGHT's keywords: every method here uses its own
