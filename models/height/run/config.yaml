@@ -1,5 +1,7 @@
 scenario: train
 scenario_overrides: []
+mix: {}
+mix_overrides: []
 policy: height
 policy_kwargs:
   human_embed_size: 64
@@ -8,7 +10,7 @@ policy_kwargs:
   head_sizes:
   - 128
   - 128
-seed: 0
+seed: 1
 total_steps: 30000000
 num_envs: 256
 rollout_steps: 16

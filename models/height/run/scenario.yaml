@@ -30,6 +30,28 @@ humans:
   time_horizon: 5.0
   time_horizon_obst: 5.0
   max_placement_tries: 100
+  robot_radius_scale: 1.0
+  freeze_unseen_within: 0.0
+  social_force_fraction: 0.0
+  social_force:
+    relaxation_time: 0.5
+    agent_strength: 7.0
+    agent_range: 0.3
+    anisotropy: 0.5
+    obstacle_strength: 50.0
+    obstacle_range: 0.2
+  replay:
+    scenes: []
+    files: {}
+    window:
+    - 0.0
+    - 1.0
+    playback_rate: 1.0
+    robot_path: across
+    path_offset: 2.0
+    start_clearance: 0.3
+    start_free_time: 1.0
+    keep_fraction: 1.0
 obstacles:
   count_min: 8
   count_max: 12
@@ -93,6 +115,7 @@ reward:
   discomfort_dist: 0.25
   potential_scale: 4.0
   spin_scale: 0.05
+  spin_in_place_penalty: 0.0
   time_penalty: 0.025
 map:
   file: ''
@@ -100,3 +123,4 @@ map:
   robot_start_regions: []
   robot_goal_regions: []
   human_regions: []
+robot_model: ''
