@@ -17,7 +17,8 @@ rollout_steps: 16
 # update under bf16 where a timed step says it is faster (AMX CPUs, GPUs), one trainer
 # process per core (data-parallel), the GPU when there is one. "auto" settles by timing
 # (kept on --resume): for bit-identical reruns pin them (e.g. bf16: off, workers: 2).
-# The shipped model (models/height/) was trained with this file: 2 workers, fp32 as auto chose.
+# The shipped model (models/height/) was trained with this file and --set seed=1 (seed 0:
+# models/height/seed0/): 2 workers, fp32 as auto chose.
 bf16: auto
 workers: 0
 device: auto
