@@ -1,5 +1,7 @@
 scenario: train
 scenario_overrides: []
+mix: {}
+mix_overrides: []
 policy: height
 policy_kwargs: {}
 seed: 0

@@ -40,6 +40,18 @@ humans:
     anisotropy: 0.5
     obstacle_strength: 50.0
     obstacle_range: 0.2
+  replay:
+    scenes: []
+    files: {}
+    window:
+    - 0.0
+    - 1.0
+    playback_rate: 1.0
+    robot_path: across
+    path_offset: 2.0
+    start_clearance: 0.3
+    start_free_time: 1.0
+    keep_fraction: 1.0
 obstacles:
   count_min: 8
   count_max: 12
