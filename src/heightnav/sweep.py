@@ -144,10 +144,11 @@ def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
     for combo in itertools.product(*[values for _, values in axes]) if axes else [()]:
         pairs = list(zip([k for k, _ in axes], combo, strict=True))
         overrides = [f"{k}={_yaml_value(v)}" for k, v in pairs]
-        # the name shows the axes that vary (and always the policy and the seed)
-        named = [(k, v) for (k, v), (_, values) in zip(pairs, axes, strict=True)
-                 if len(values) > 1 or k in ("policy", "seed")]
-        named.sort(key=lambda kv: {"policy": 0, "seed": 1}.get(kv[0], 2))  # stable
+        # the name shows the axes that vary (and always the policy and the seed): policy,
+        # seed, then the others in grid order (sorted is stable), whatever the run order
+        named = sorted(((k, v) for (k, v), (_, values) in zip(pairs, axes, strict=True)
+                        if len(values) > 1 or k in ("policy", "seed")),
+                       key=lambda kv: {"policy": 0, "seed": 1}.get(kv[0], 2))
         name = "-".join(_name_part(k, v) for k, v in named) or "run"
         try:
             load_train_config(spec.get("base"), overrides)
