@@ -20,7 +20,10 @@ from pathlib import Path
 
 SNIPPET = r"""
 import csv, json, sys, tempfile
-from heightnav.rl.config import load_train_config
+try:
+    from heightnav.rl.config import load_train_config
+except ImportError:  # trees before e81df38 kept the training schema in heightnav.config
+    from heightnav.config import load_train_config
 from heightnav.rl import ppo
 data, updates = json.loads(sys.argv[1]), int(sys.argv[2])
 cfg = load_train_config({**data, "eval_every": 0, "checkpoint_every": 10**6,

@@ -7,6 +7,7 @@ import torch
 from heightnav.bench import policy_inputs
 from heightnav.policies import NETWORKS, make, sensor_overrides
 from heightnav.policies.base import masked_softmax
+from heightnav.policies.gru import masked_gru_sequence
 from heightnav.sim.env import BatchedNavEnv
 
 HUMAN_SET = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn")
@@ -178,6 +179,47 @@ def test_sequence_forward_equals_stepping(name):
             h = step.state
             torch.testing.assert_close(out.logits[t], step.logits, rtol=1e-5, atol=1e-5)
     torch.testing.assert_close(out.state, h, rtol=1e-5, atol=1e-5)
+
+
+def test_the_hand_written_gru_backward_is_the_gradient_of_the_steps():
+    """policies/gru.py back-propagates through time by hand: its gradients (inputs, initial
+    state, both weights) must be those of autograd through _gru_step, resets included."""
+    gen = torch.Generator().manual_seed(4)
+    t_len, batch, hidden = 5, 4, 6
+    keep = (torch.rand(t_len, batch, 1, generator=gen) > 0.3).double()
+    keep[2, 1] = 0.0  # at least one reset mid-sequence
+    args = [torch.randn(t_len, batch, 3 * hidden, generator=gen, dtype=torch.double),
+            torch.randn(batch, hidden, generator=gen, dtype=torch.double),
+            torch.randn(3 * hidden, hidden, generator=gen, dtype=torch.double) * 0.5,
+            torch.randn(3 * hidden, generator=gen, dtype=torch.double)]
+    for a in args:
+        a.requires_grad_(True)
+    # gradcheck in float64 against finite differences (the function computes in float32,
+    # so this checks the backward's formulas at float32 accuracy)
+    assert torch.autograd.gradcheck(
+        lambda x, h, w, b: masked_gru_sequence(x, h, keep, w, b).double(), args,
+        eps=1e-3, atol=2e-3, rtol=1e-2)
+    # and against autograd through the network's own step, in float32
+    net = _net("height", hidden_size=hidden, head_sizes=(8,))
+    x, h0 = (a.detach().float().requires_grad_(True) for a in args[:2])
+    weight = torch.randn(t_len, batch, hidden, generator=gen)
+    grads = []
+    for by_hand in (True, False):
+        net.zero_grad()
+        x.grad = h0.grad = None
+        if by_hand:
+            out = masked_gru_sequence(x, h0, keep.float(), net.gru_hidden.weight,
+                                      net.gru_hidden.bias)
+        else:
+            h, states = h0, []
+            for t in range(t_len):
+                h = net._gru_step(x[t], h * keep[t].float())
+                states.append(h)
+            out = torch.stack(states)
+        (out * weight).sum().backward()
+        grads.append([x.grad, h0.grad, net.gru_hidden.weight.grad, net.gru_hidden.bias.grad])
+    for by_hand, autograd in zip(*grads, strict=True):
+        torch.testing.assert_close(by_hand, autograd, rtol=1e-5, atol=1e-6)
 
 
 @pytest.mark.parametrize("name", NETWORKS)
