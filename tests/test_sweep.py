@@ -68,6 +68,44 @@ def test_a_grid_is_trained_evaluated_reported_and_a_rerun_does_no_work(tmp_path)
     for n in names:
         assert (out / n / "checkpoints" / "latest.pt").stat().st_mtime_ns == stamps[n]
         assert (out / n / "eval.json").read_text() == evals[n]
+    _ship_and_check(out, tmp_path / "models")
+
+
+def _ship_and_check(out, models):
+    """--ship: the weights-only copy is the evaluated policy (the same test episodes,
+    the same outcomes), the card carries the trial's test table, bad requests are refused."""
+    from heightnav.eval.evaluate import evaluate
+
+    def ship(*args):
+        return subprocess.run([sys.executable, "-m", "heightnav.cli", "sweep", str(out),
+                               "--models", str(models), *args],
+                              capture_output=True, text=True, timeout=120)
+
+    done = ship("--ship", "homogat-seed1", "--as", "homogat_tiny")
+    assert done.returncode == 0, done.stderr
+    folder = models / "homogat_tiny"
+    weights = folder / "homogat_tiny.pt"
+    shipped, full = load_checkpoint(weights), load_checkpoint(out / "homogat-seed1")
+    assert "optimizer" not in shipped and shipped["config"] == full["config"]
+    assert all((shipped["model"][k] == v).all() for k, v in full["model"].items())
+    ev = json.loads((out / "homogat-seed1" / "eval.json").read_text())
+    again = evaluate(str(weights), "train", 3, progress=False)["scenarios"]["train"]
+    assert [r["outcome"] for r in again["records"]] == \
+        [r["outcome"] for r in ev["scenarios"]["train"]["records"]]
+    card = (folder / "README.md").read_text()
+    rate = ev["scenarios"]["train"]["success_rate"]
+    assert "homogat-seed1" in card and f"| train | {rate:.3f} (" in card
+    assert "Test: 3 episodes per setting" in card and "policy=homogat" in card
+    for f in ("config.yaml", "scenario.yaml", "progress.csv", "eval.json.gz"):
+        assert (folder / "run" / f).stat().st_size > 0
+    assert (folder / "learning_curve.png").stat().st_size > 0
+    wrong = ship("--ship", "nosuch-seed0", "--as", "x")
+    assert wrong.returncode == 2 and "no trial 'nosuch-seed0'" in wrong.stderr
+    assert "height-seed0" in wrong.stderr  # the trials it has are listed
+    bad = ship("--ship", "height-seed0", "--as", "Bad-Name")
+    assert bad.returncode == 2 and "model name 'Bad-Name'" in bad.stderr
+    half = ship("--ship", "height-seed0")
+    assert half.returncode == 2 and "--as NAME" in half.stderr
 
 
 def test_a_killed_trial_resumes_from_its_checkpoint_with_every_row_once(tmp_path):
@@ -141,6 +179,12 @@ def test_ctrl_c_stops_every_trial_with_a_checkpoint(tmp_path):
         assert load_checkpoint(p.parent)["counters"]["update"] == int(rows[-1]["update"])
         assert json.loads((p.parent / "sweep_trial.json").read_text())["state"] == "stopped"
     assert "stopped" in status(out)
+    # a stopped trial is not shipped: it would be a half-trained model under a real name
+    refused = subprocess.run([sys.executable, "-m", "heightnav.cli", "sweep", str(out),
+                              "--ship", "seed0", "--as", "half", "--models",
+                              str(tmp_path / "models")], capture_output=True, text=True)
+    assert refused.returncode == 2 and "is not finished" in refused.stderr
+    assert not (tmp_path / "models").exists()
 
 
 def _free_port():

@@ -299,6 +299,20 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import run_sweep, status
 
     target = Path(args.target)
+    if args.ship or args.ship_as:
+        from .ship import ShipError
+        from .sweep import SweepError, ship_trial
+
+        if not (args.ship and args.ship_as):
+            print("heightnav sweep: --ship TRIAL and --as NAME go together", file=sys.stderr)
+            return 2
+        try:
+            dest = ship_trial(target, args.ship, args.ship_as, args.models, args.weights)
+        except (ShipError, SweepError) as err:
+            print(f"heightnav sweep --ship: {err}", file=sys.stderr)
+            return 2
+        print(dest)
+        return 0
     if args.status:
         print(status(target), end="")
         return 0
@@ -493,6 +507,15 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--max-parallel", type=int, default=1, help="trials at once")
     sw.add_argument("--cpus-per-run", type=int, default=None,
                     help="cores pinned to each trial (default: the cores / max-parallel)")
+    sw.add_argument("--ship", default=None, metavar="TRIAL",
+                    help="write a finished trial as a shipped model (with --as NAME): "
+                         "weights-only checkpoint, model card, curves")
+    sw.add_argument("--as", dest="ship_as", default=None, metavar="NAME",
+                    help="--ship: the model's name (--policy NAME)")
+    sw.add_argument("--models", default="models", help="--ship: folder of model folders")
+    sw.add_argument("--weights", default=None,
+                    help="--ship: where the weights go (default MODELS/NAME/NAME.pt; the "
+                         "package's src/heightnav/models/NAME.pt makes --policy NAME work)")
     sw.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("scenarios", help="list shipped scenarios")

@@ -430,6 +430,31 @@ def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> N
     print(report(paths, out / "report"), end="")
 
 
+def ship_trial(out: str | Path, trial_name: str, name: str, models_dir: str | Path = "models",
+               weights: str | Path | None = None) -> Path:
+    """``heightnav sweep OUT --ship TRIAL --as NAME``: the finished trial as a shipped
+    model (:func:`heightnav.ship.ship_run`), its card naming the sweep and the trial."""
+    from .ship import ShipError, ship_run, shown_path
+
+    out = Path(out)
+    spec = _spec_for(None, out)
+    found = {t.name: t for t in trials(spec, out)}
+    if trial_name not in found:
+        raise SweepError(f"{out}: no trial {trial_name!r}; the trials are "
+                         f"{', '.join(found)}")
+    trial = found[trial_name]
+    if not trial.finished():
+        done, total = trial.progress()
+        raise ShipError(f"trial {trial_name!r} is not finished ({done}/{total} updates); "
+                        f"continue it with: heightnav sweep {out}")
+    base = f" --config {shown_path(Path(spec['base']))}" if spec.get("base") else ""
+    sets = f" --set {' '.join(trial.overrides)}" if trial.overrides else ""
+    command = (f"`heightnav train{base}{sets}` (the base config as the sweep spec names "
+               f"it), or the whole sweep: `heightnav sweep {shown_path(out)}`")
+    title = f"{name}: {trial_name} of the sweep `{out.name}`"
+    return ship_run(trial.folder, name, models_dir, weights, command=command, title=title)
+
+
 def status(out: str | Path) -> str:
     """The table of ``heightnav sweep OUT --status``."""
     import csv
