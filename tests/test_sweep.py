@@ -58,6 +58,11 @@ def test_a_grid_is_trained_evaluated_reported_and_a_rerun_does_no_work(tmp_path)
     table = (out / "report" / "table.md").read_text()
     assert all(f"| train | {n} |" in table for n in names)
     assert "finished" in status(out) and status(out).count("3/3") == 4
+    assert (out / "report" / "learning_curves.png").stat().st_size > 0  # every trial's curve
+    curves = subprocess.run([sys.executable, "-m", "heightnav.cli", "plot-curve",
+                             str(out / names[0]), str(out / "nosuch"), "--out",
+                             str(tmp_path / "c.png")], capture_output=True, text=True)
+    assert curves.returncode == 2 and "nosuch" in curves.stderr
     # the same command again: nothing trains, nothing is evaluated again
     stamps = {n: (out / n / "checkpoints" / "latest.pt").stat().st_mtime_ns for n in names}
     evals = {n: (out / n / "eval.json").read_text() for n in names}

@@ -262,7 +262,21 @@ def _cmd_ros(args: argparse.Namespace) -> int:
 def _cmd_plot_curve(args: argparse.Namespace) -> int:
     from .eval.plots import plot_learning_curve
 
-    run_csv = args.run if args.run.endswith(".csv") else f"{args.run}/progress.csv"
+    if len(args.run) > 1:  # several runs: one figure of all their curves
+        from .eval.plots import plot_learning_curves
+
+        if args.reference:
+            print("heightnav plot-curve: --reference goes with one run", file=sys.stderr)
+            return 2
+        try:
+            out = plot_learning_curves(args.run, args.out)
+        except FileNotFoundError as err:
+            print(f"heightnav plot-curve: {err}", file=sys.stderr)
+            return 2
+        print(out)
+        return 0
+    run = args.run[0]
+    run_csv = run if run.endswith(".csv") else f"{run}/progress.csv"
     out = plot_learning_curve(run_csv, args.out, args.reference)
     print(out)
     return 0
@@ -476,7 +490,8 @@ def build_parser() -> argparse.ArgumentParser:
     ros.set_defaults(func=_cmd_ros)
 
     c = sub.add_parser("plot-curve", help="plot a training run's learning curve")
-    c.add_argument("run", help="run folder or its progress.csv")
+    c.add_argument("run", nargs="+", help="run folder or its progress.csv; several: one "
+                   "figure of their success and reward curves (e.g. runs/table2/*)")
     c.add_argument("--reference", default=None, help="reference curve CSV to draw alongside")
     c.add_argument("--out", default="learning_curve.png")
     c.set_defaults(func=_cmd_plot_curve)

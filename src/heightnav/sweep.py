@@ -428,6 +428,9 @@ def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> N
             write_results(results, str(path), None)
         paths.append(path)
     print(report(paths, out / "report"), end="")
+    from .eval.plots import plot_learning_curves
+
+    print(plot_learning_curves([t.folder for t in done], out / "report" / "learning_curves.png"))
 
 
 def ship_trial(out: str | Path, trial_name: str, name: str, models_dir: str | Path = "models",

@@ -1,4 +1,5 @@
-"""Plots: learning curves (ours against the reference implementation's)."""
+"""Plots: learning curves (ours against the reference implementation's; several runs
+in one figure)."""
 
 from __future__ import annotations
 
@@ -76,6 +77,55 @@ def plot_learning_curve(run_csv: str | Path, out: str | Path,
     title += ("; the reference curve uses its own reward variant)" if reference_csv
               else ")")
     fig.suptitle(title, fontsize=9)
+    return save_figure(fig, out)
+
+
+def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
+                         labels: list[str] | None = None) -> Path:
+    """Several runs in one figure (e.g. every method of a sweep): the success rate and
+    the mean episode reward of recent training episodes against env steps. One colour
+    per network and size (from each run's ``config.yaml``), one line style per seed; a run's
+    label is ``labels[i]`` or its folder name."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import yaml
+
+    if not run_dirs:
+        raise ValueError("plot_learning_curves: no runs given")
+    if labels is not None and len(labels) != len(run_dirs):
+        raise ValueError(f"{len(labels)} labels for {len(run_dirs)} runs")
+    fig, (ax_s, ax_r) = plt.subplots(1, 2, figsize=(12, 4.5))
+    colors: dict[str, str] = {}
+    palette = plt.get_cmap("tab10").colors
+    styles = ("-", "--", ":", "-.")
+    for i, run in enumerate(run_dirs):
+        run = Path(run)
+        csv_path = run / "progress.csv" if run.is_dir() else run
+        folder = csv_path.parent
+        if not csv_path.exists():
+            raise FileNotFoundError(f"{csv_path}: no such file (a run folder or its "
+                                    "progress.csv)")
+        config = folder / "config.yaml"
+        data = (yaml.safe_load(config.read_text()) or {}) if config.exists() else {}
+        seed = int(data.get("seed", 0))
+        # a network is its name and its size keywords (HEIGHT tuned and paper-size differ)
+        sizes = sorted((data.get("policy_kwargs") or {}).items())
+        network = f"{data.get('policy', folder.name)} {sizes}"
+        color = colors.setdefault(network, palette[len(colors) % len(palette)])
+        label = labels[i] if labels else folder.name
+        style = dict(color=color, ls=styles[seed % len(styles)], lw=1.2, label=label)
+        ax_s.plot(*_read_curve(csv_path, "timesteps", "success_rate"), **style)
+        ax_r.plot(*_read_curve(csv_path, "timesteps", "ep_reward_mean"), **style)
+    ax_s.set_ylim(0, 1)
+    ax_s.set_ylabel("success rate (recent training episodes)")
+    ax_r.set_ylabel("mean episode reward (recent training episodes)")
+    for ax in (ax_s, ax_r):
+        ax.set_xlabel("environment steps")
+        ax.grid(alpha=0.3)
+    ax_s.legend(fontsize=7, ncol=2, loc="lower right")
+    fig.suptitle("Learning curves (colour: network and size, line style: seed)", fontsize=9)
     return save_figure(fig, out)
 
 
