@@ -111,6 +111,14 @@ def _ship_and_check(out, models):
     assert bad.returncode == 2 and "model name 'Bad-Name'" in bad.stderr
     half = ship("--ship", "height-seed0")
     assert half.returncode == 2 and "--as NAME" in half.stderr
+    # shipping over a model is refused (nothing changes), and done with --force
+    before = weights.read_bytes()
+    again = ship("--ship", "height-seed0", "--as", "homogat_tiny")
+    assert again.returncode == 2 and "never replaced silently" in again.stderr
+    assert weights.read_bytes() == before
+    forced = ship("--ship", "height-seed0", "--as", "homogat_tiny", "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert load_checkpoint(weights)["config"]["policy"] == "height"
 
 
 def test_a_killed_trial_resumes_from_its_checkpoint_with_every_row_once(tmp_path):

@@ -321,7 +321,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             print("heightnav sweep: --ship TRIAL and --as NAME go together", file=sys.stderr)
             return 2
         try:
-            dest = ship_trial(target, args.ship, args.ship_as, args.models, args.weights)
+            dest = ship_trial(target, args.ship, args.ship_as, args.models, args.weights,
+                              overwrite=args.force)
         except (ShipError, SweepError) as err:
             print(f"heightnav sweep --ship: {err}", file=sys.stderr)
             return 2
@@ -531,6 +532,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--weights", default=None,
                     help="--ship: where the weights go (default MODELS/NAME/NAME.pt; the "
                          "package's src/heightnav/models/NAME.pt makes --policy NAME work)")
+    sw.add_argument("--force", action="store_true",
+                    help="--ship: replace an existing model card and weights")
     sw.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("scenarios", help="list shipped scenarios")

@@ -37,10 +37,10 @@ class ShipError(ValueError):
 
 def ship_run(run_dir: str | Path, name: str, models_dir: str | Path = "models",
              weights: str | Path | None = None, command: str | None = None,
-             title: str | None = None) -> Path:
+             title: str | None = None, overwrite: bool = False) -> Path:
     """Write the model folder of the finished run ``run_dir`` as ``name``; returns it.
     ``command`` is the card's training command (default: ``heightnav train`` with the
-    run's config)."""
+    run's config). An existing card or weights file is refused unless ``overwrite``."""
     from .eval.plots import plot_learning_curve
     from .rl.checkpoint import load_checkpoint, strip_checkpoint
 
@@ -62,8 +62,12 @@ def ship_run(run_dir: str | Path, name: str, models_dir: str | Path = "models",
         raise ShipError(f"{run_dir}: missing {', '.join(missing)}")
 
     dest = Path(models_dir) / name
-    (dest / "run").mkdir(parents=True, exist_ok=True)
     weights_path = Path(weights) if weights is not None else dest / f"{name}.pt"
+    taken = [str(p) for p in (dest / "README.md", weights_path) if p.exists()]
+    if taken and not overwrite:
+        raise ShipError(f"{', '.join(taken)} exist(s): a shipped model is never replaced "
+                        "silently (--force replaces it)")
+    (dest / "run").mkdir(parents=True, exist_ok=True)
     weights_path.parent.mkdir(parents=True, exist_ok=True)
     strip_checkpoint(latest, weights_path)
     for f in RUN_FILES:

@@ -434,7 +434,7 @@ def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> N
 
 
 def ship_trial(out: str | Path, trial_name: str, name: str, models_dir: str | Path = "models",
-               weights: str | Path | None = None) -> Path:
+               weights: str | Path | None = None, overwrite: bool = False) -> Path:
     """``heightnav sweep OUT --ship TRIAL --as NAME``: the finished trial as a shipped
     model (:func:`heightnav.ship.ship_run`), its card naming the sweep and the trial."""
     from .ship import ShipError, ship_run, shown_path
@@ -455,7 +455,8 @@ def ship_trial(out: str | Path, trial_name: str, name: str, models_dir: str | Pa
     command = (f"`heightnav train{base}{sets}` (the base config as the sweep spec names "
                f"it), or the whole sweep: `heightnav sweep {shown_path(out)}`")
     title = f"{name}: {trial_name} of the sweep `{out.name}`"
-    return ship_run(trial.folder, name, models_dir, weights, command=command, title=title)
+    return ship_run(trial.folder, name, models_dir, weights, command=command, title=title,
+                    overwrite=overwrite)
 
 
 def status(out: str | Path) -> str:
