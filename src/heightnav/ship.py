@@ -142,11 +142,11 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
         f"# {heading}",
         "",
         f"- Weights: `{shown_path(weights)}` ({size_mb:.1f} MB, weights-only): the run's final "
-        f"checkpoint, update {counters.get('update', '?')} ({steps:.3g} env steps). No "
+        f"checkpoint, update {counters.get('update', '?')} ({steps:,} env steps). No "
         "checkpoint selection: every trial of a sweep is shipped and tested this way.",
         f"- Network: `{cfg['policy']}` with {sizes}; {params:,} parameters.",
         f"- Training: scenario `{cfg['scenario']}`, seed {cfg['seed']}, "
-        f"{cfg['total_steps']:.3g} env steps of {cfg['num_envs']} envs x "
+        f"{cfg['total_steps']:,} env steps of {cfg['num_envs']} envs x "
         f"{cfg['rollout_steps']} steps; PPO epochs {ppo.get('epochs')}, minibatches "
         f"{ppo.get('num_minibatches')}, learning rate "
         f"{ppo.get('learning_rate')}{' annealed to 0' if ppo.get('anneal_lr') else ''}, "
