@@ -235,3 +235,32 @@ def test_report_reads_gzipped_results_named_after_the_file(tmp_path):
     path.write_bytes(gzip.compress(b"{broken")[:-4])
     with pytest.raises(ValueError, match="not a heightnav eval JSON"):
         load_results([path])
+
+
+def test_evaluation_runs_on_one_torch_thread_and_restores_the_setting(monkeypatch):
+    """With every core busy (a training beside it), 2 OpenMP threads made an evaluation
+    40x slower than 1: evaluate runs on EVAL_THREADS unless told, and puts torch back."""
+    import torch
+
+    import heightnav.eval.evaluate as ev
+
+    seen = []
+    real = ev.run_episodes
+
+    def spy(*args, **kwargs):
+        seen.append(torch.get_num_threads())
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ev, "run_episodes", spy)
+    before = torch.get_num_threads()
+    torch.set_num_threads(3)
+    try:
+        ev.evaluate("dwa", "train", 2, progress=False)
+        assert seen == [1] and torch.get_num_threads() == 3
+        ev.evaluate("dwa", "train", 2, progress=False, threads=None)  # torch's own setting
+        assert seen[-1] == 3
+        with pytest.raises(ValueError, match="threads=0"):
+            ev.evaluate("dwa", "train", 2, progress=False, threads=0)
+        assert torch.get_num_threads() == 3
+    finally:
+        torch.set_num_threads(before)

@@ -73,6 +73,18 @@ def test_a_grid_is_trained_evaluated_reported_and_a_rerun_does_no_work(tmp_path)
     for n in names:
         assert (out / n / "checkpoints" / "latest.pt").stat().st_mtime_ns == stamps[n]
         assert (out / n / "eval.json").read_text() == evals[n]
+    # a stored sweep keeps its test records gzipped: they count as evaluated
+    import gzip
+
+    raw = out / "homogat-seed0" / "eval.json"
+    (raw.parent / "eval.json.gz").write_bytes(gzip.compress(raw.read_bytes()))
+    raw.unlink()
+    (out / "report" / "table.md").unlink()
+    proc = _sweep(str(out))
+    log, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0 and "evaluating" not in log, log
+    assert not raw.exists() and "| train | homogat-seed0 |" in \
+        (out / "report" / "table.md").read_text()
     _ship_and_check(out, tmp_path / "models")
 
 

@@ -133,7 +133,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     policy = args.policy
     if args.checkpoints:
         best, scores = select_checkpoint(args.checkpoints, args.last, args.select,
-                                         args.select_episodes, num_envs=args.num_envs)
+                                         args.select_episodes, num_envs=args.num_envs,
+                                         threads=args.threads)
         print(f"selected {best} (best {args.select} of the last {len(scores)} checkpoints "
               "on validation seeds)")
         policy = str(best)
@@ -149,7 +150,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     results = evaluate(policy, args.scenario, args.episodes, args.seed_offset,
                        num_envs=args.num_envs, progress=not args.no_progress,
-                       on_scenario=partial if args.json else None, device=args.device)
+                       on_scenario=partial if args.json else None, device=args.device,
+                       threads=args.threads)
     if args.checkpoints:
         results["selection"] = scores
     results["partial"] = bool(results.get("interrupted"))
@@ -444,6 +446,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--seed-offset", type=int, default=0,
                    help="test seeds are TEST_SEED_BASE + offset + k (never used in training)")
     e.add_argument("--num-envs", type=int, default=50, help="episodes run in parallel")
+    e.add_argument("--threads", type=int, default=1,
+                   help="torch threads (1: with a training beside it, 2 threads ran 40x "
+                        "slower on a 2-core machine)")
     e.add_argument("--json", default=None, help="write metrics + per-episode records")
     e.add_argument("--csv", default=None, help="write per-episode records")
     e.add_argument("--no-progress", action="store_true")

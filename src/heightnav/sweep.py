@@ -409,8 +409,8 @@ def _spec_for(spec_path: str | Path | None, out: Path) -> dict[str, Any]:
 
 
 def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> None:
-    """Each trial's final policy on the test seeds (skipped when its eval.json exists),
-    then OUT/report/ for the whole grid."""
+    """Each trial's final policy on the test seeds (skipped when its eval.json or
+    eval.json.gz exists), then OUT/report/ for the whole grid."""
     from .eval.evaluate import evaluate, write_results
     from .eval.report import report
 
@@ -420,6 +420,8 @@ def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> N
     paths = []
     for t in done:
         path = t.folder / "eval.json"
+        if (t.folder / "eval.json.gz").exists() and not path.exists():
+            path = t.folder / "eval.json.gz"  # a stored sweep keeps its records gzipped
         if not path.exists():
             print(f"  {t.name}: evaluating ({scenarios}, {episodes} episodes)", flush=True)
             results = evaluate(str(t.folder / "checkpoints" / "latest.pt"), scenarios,

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from ..config import scenario_names
+from ..rl.hardware import EVAL_THREADS, resolve_device, torch_threads
 from ..seeds import TEST_SEED_BASE
 from .metrics import summarize
 from .runner import run_episodes
@@ -76,12 +77,20 @@ def check_writable(path: str | Path) -> None:
 
 def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 500,
              seed_offset: int = 0, num_envs: int = 50, progress: bool = True,
-             on_scenario=None, device: str = "cpu") -> dict[str, Any]:
+             on_scenario=None, device: str = "cpu",
+             threads: int | None = EVAL_THREADS) -> dict[str, Any]:
     """Metrics per scenario plus per-episode records; ``on_scenario(results)`` is called
     after each finished scenario (e.g. to write partial results). ``device`` (cpu, cuda,
-    auto) is where a network runs; planners and the simulator run on the CPU."""
-    from ..rl.hardware import resolve_device
+    auto) is where a network runs; planners and the simulator run on the CPU.
+    ``threads``: torch threads while it runs (:data:`~heightnav.rl.hardware.EVAL_THREADS`;
+    None keeps torch's setting)."""
+    with torch_threads(threads):
+        return _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress,
+                         on_scenario, device)
 
+
+def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_scenario,
+              device) -> dict[str, Any]:
     dev = resolve_device(device)
     if isinstance(scenarios, str):
         scenarios = scenario_list(scenarios)
@@ -141,12 +150,21 @@ def training_worlds(checkpoint: str | Path) -> list[tuple[Any, float]]:
 
 def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success",
                       episodes: int = 200, scenario: Any = None, num_envs: int = 50,
-                      progress: bool = True) -> tuple[Path, list[dict[str, Any]]]:
+                      progress: bool = True, threads: int | None = EVAL_THREADS
+                      ) -> tuple[Path, list[dict[str, Any]]]:
     """The best of the last ``last`` numbered checkpoints of a run (the paper's
     protocol), judged on validation seeds (never the test seeds, so the reported test
     numbers stay unbiased) of ``scenario``, by default the run's own training worlds (a
     run with a ``mix``: the share-weighted mean over its worlds, as trained).
-    ``metric``: success (highest success rate) or return."""
+    ``metric``: success (highest success rate) or return. ``threads`` as in
+    :func:`evaluate`."""
+    with torch_threads(threads):
+        return _select_checkpoint(run_dir, last, metric, episodes, scenario, num_envs,
+                                  progress)
+
+
+def _select_checkpoint(run_dir, last, metric, episodes, scenario, num_envs, progress
+                       ) -> tuple[Path, list[dict[str, Any]]]:
     from ..seeds import VALIDATION_SEED_BASE
 
     folder = Path(run_dir)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import torch
@@ -74,3 +76,26 @@ def measure_bf16_gain(step, repeats: int = 3) -> float:
             best = min(best, time.perf_counter() - t0)
         times[bf16] = best
     return times[False] / times[True]
+
+
+EVAL_THREADS = 1
+"""torch threads for evaluation: a batch of ~50 small networks gains little from more,
+and with every core busy (a training beside it) OpenMP's waiting threads made 2 threads
+40x slower than 1 on the 2-core dev machine (100 episodes: 3.5 s against 141 s)."""
+
+
+@contextmanager
+def torch_threads(threads: int | None) -> Iterator[None]:
+    """Run the block with ``threads`` intra-op torch threads, then restore the setting
+    (``None``: leave torch's setting alone)."""
+    if threads is None:
+        yield
+        return
+    if int(threads) < 1:
+        raise ValueError(f"threads={threads!r}: must be >= 1")
+    before = torch.get_num_threads()
+    torch.set_num_threads(int(threads))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
