@@ -36,7 +36,8 @@ def test_render_networks_with_attention_side_by_side(tmp_path, capsys):
     assert "not a planner" in capsys.readouterr().err
 
 
-def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_accident():
+def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_accident(
+        monkeypatch, tmp_path):
     import pytest
     import torch
 
@@ -54,8 +55,12 @@ def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_acci
     assert fresh.label == "height (untrained)"
     assert not torch.equal(next(iter(fresh.policy.parameters())),
                            next(iter(shipped.policy.parameters())))
-    with pytest.raises(FileNotFoundError, match="untrained:homogat"):
-        resolve("homogat", "train")  # no homogat ships: say so, offer the explicit form
+    import heightnav.rl.checkpoint as checkpoint
+
+    with monkeypatch.context() as patch:  # a package that ships no homogat
+        patch.setattr(checkpoint, "SHIPPED_DIR", tmp_path)
+        with pytest.raises(FileNotFoundError, match="untrained:homogat"):
+            resolve("homogat", "train")  # say so, offer the explicit form
     with pytest.raises(ValueError, match="not a network"):
         resolve("untrained:dwa", "train")
     assert resolve("dwa", "train").label == "dwa"
