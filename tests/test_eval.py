@@ -57,8 +57,9 @@ def test_train_then_eval_a_checkpoint_from_the_cli(tmp_path, capsys):
     assert (run / "progress.csv").read_text().count("\n") == 3  # header + 2 updates
     out = tmp_path / "eval.json"
     assert main(["eval", "--policy", str(run / "checkpoints" / "latest.pt"), "--episodes", "3",
-                 "--no-progress", "--json", str(out)]) == 0
+                 "--no-progress", "--json", str(out), "--name", "tiny-seed0"]) == 0
     data = json.loads(out.read_text())
+    assert data["name"] == "tiny-seed0"  # what reports call it (default: the file's name)
     s = data["scenarios"]["train"]
     assert s["episodes"] == 3 and len(s["records"]) == 3
     assert s["success_rate"] + s["collision_rate"] + s["timeout_rate"] == pytest.approx(1.0)

@@ -154,6 +154,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                        threads=args.threads)
     if args.checkpoints:
         results["selection"] = scores
+    if args.name:
+        results["name"] = args.name
     results["partial"] = bool(results.get("interrupted"))
     write_results(results, args.json, args.csv)
     print(format_summary(results))
@@ -450,6 +452,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="torch threads (1: with a training beside it, 2 threads ran 40x "
                         "slower on a 2-core machine)")
     e.add_argument("--json", default=None, help="write metrics + per-episode records")
+    e.add_argument("--name", default=None,
+                   help="the results' name in reports (default: the JSON file's name)")
     e.add_argument("--csv", default=None, help="write per-episode records")
     e.add_argument("--no-progress", action="store_true")
     e.add_argument("--device", default="cpu", choices=["auto", "cpu", "cuda"],
