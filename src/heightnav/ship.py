@@ -120,7 +120,7 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
                test: dict[str, Any] | None, weights: Path, command: str,
                title: str | None = None) -> str:
     """The Markdown card of a shipped model (see the module docstring)."""
-    from .rl.checkpoint import network_from_checkpoint
+    from .rl.checkpoint import SHIPPED_DIR, network_from_checkpoint
 
     cfg, counters, runtime = ckpt["config"], ckpt.get("counters", {}), ckpt.get("runtime", {})
     net, _scenario = network_from_checkpoint(ckpt)
@@ -133,8 +133,6 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
     wall = float(counters.get("wall_time", float("nan")))
     size_mb = weights.stat().st_size / 1e6
     workers = len(counters.get("worker_next_seeds", [])) or cfg.get("workers")
-    from .rl.checkpoint import SHIPPED_DIR
-
     in_package = weights.resolve().parent == SHIPPED_DIR.resolve()
     policy_arg = name if in_package else shown_path(weights)
     heading = title or f"{name}: {cfg['policy']} trained on `{cfg['scenario']}`"
