@@ -129,12 +129,14 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         select_checkpoint,
         write_results,
     )
+    from .rl.hardware import EVAL_THREADS
 
+    threads = EVAL_THREADS if args.threads is None else args.threads
     policy = args.policy
     if args.checkpoints:
         best, scores = select_checkpoint(args.checkpoints, args.last, args.select,
                                          args.select_episodes, num_envs=args.num_envs,
-                                         threads=args.threads)
+                                         threads=threads)
         print(f"selected {best} (best {args.select} of the last {len(scores)} checkpoints "
               "on validation seeds)")
         policy = str(best)
@@ -151,7 +153,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     results = evaluate(policy, args.scenario, args.episodes, args.seed_offset,
                        num_envs=args.num_envs, progress=not args.no_progress,
                        on_scenario=partial if args.json else None, device=args.device,
-                       threads=args.threads)
+                       threads=threads)
     if args.checkpoints:
         results["selection"] = scores
     if args.name:
@@ -448,9 +450,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--seed-offset", type=int, default=0,
                    help="test seeds are TEST_SEED_BASE + offset + k (never used in training)")
     e.add_argument("--num-envs", type=int, default=50, help="episodes run in parallel")
-    e.add_argument("--threads", type=int, default=1,
-                   help="torch threads (1: with a training beside it, 2 threads ran 40x "
-                        "slower on a 2-core machine)")
+    e.add_argument("--threads", type=int, default=None,
+                   help="torch threads (default heightnav.rl.hardware.EVAL_THREADS = 1: "
+                        "with a training beside it, 2 threads ran 40x slower on 2 cores)")
     e.add_argument("--json", default=None, help="write metrics + per-episode records")
     e.add_argument("--name", default=None,
                    help="the results' name in reports (default: the JSON file's name)")
