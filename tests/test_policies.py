@@ -86,6 +86,27 @@ def test_padded_obstacle_circles_never_reach_dsrnn_output():
     torch.testing.assert_close(_step(net, changed).logits, ref.logits, rtol=0, atol=0)
 
 
+def test_dsrnn_skipping_all_padding_circle_slots_changes_nothing_but_the_work():
+    net = _net("dsrnn")
+    obs = _obs(net, batch=16)
+    mask = obs["obstacle_circle_mask"]
+    used = mask.sum(1)
+    # the case that matters: rows of different sizes, all far below the padded width
+    assert used.min() < used.max() < mask.shape[1] // 2
+    # a row whose circles are not a prefix: the cut must keep its last visible slot
+    obs["obstacle_circle_mask"][0, int(used.max()) + 5] = True
+    obs["obstacle_circles"][0, int(used.max()) + 5] = torch.tensor([0.5, -0.3])
+    outs, attention = [], []
+    for trim in (True, False):
+        net.trim_padding = trim
+        outs.append(_step(net, obs))
+        attention.append(net.last_attention["obstacles"])
+    torch.testing.assert_close(outs[0].logits, outs[1].logits, rtol=0, atol=0)
+    torch.testing.assert_close(outs[0].state, outs[1].state, rtol=0, atol=0)
+    torch.testing.assert_close(attention[0], attention[1], rtol=0, atol=0)
+    assert attention[0].shape == mask.shape and attention[0][0, int(used.max()) + 5] > 0
+
+
 @pytest.mark.parametrize("name", HUMAN_SET)
 def test_reordering_visible_humans_leaves_the_output_unchanged(name):
     net = _net(name)

@@ -7,12 +7,12 @@ grid:
   policy:
   - height
   - homogat
-  - dsrnn
   - astar_cnn
   - drl_vo
   - height_no_attn
   - height_rh
   - height_hh
+  - dsrnn
   set:
     total_steps:
     - 20000000

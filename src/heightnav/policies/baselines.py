@@ -17,6 +17,7 @@ world coordinates) are produced by the A* / pure-pursuit planners.
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 from ..config import ScenarioConfig
@@ -82,6 +83,9 @@ class HomoGAT(RecurrentActorCritic):
 class DSRNN(RecurrentActorCritic):
     obs_keys = ("robot", "humans", "human_mask", "obstacle_circles", "obstacle_circle_mask")
     sensor_overrides = {"sensors.obstacle_circles": True}
+    trim_padding = True
+    """Skip circle slots that are padding in every row (same output; False for tests and
+    benchmarks/dsrnn_padding.py)."""
 
     def __init__(self, scenario: str | ScenarioConfig = "train", egocentric: bool = True,
                  robot_embed_size: int = 64, node_embed_size: int = 128, node_out_size: int = 64,
@@ -109,15 +113,29 @@ class DSRNN(RecurrentActorCritic):
             robot = robot_raw
         dt = self.param_dtype
         robot, humans, circles = robot.to(dt), humans.to(dt), circles.to(dt)
+        circle_mask = obs["obstacle_circle_mask"].bool()
+        padded = circle_mask.shape[1]
+        # The circle set is padded for the largest obstacles a scenario allows (672 slots
+        # in `train`) while an episode fills ~110 of them: drop the trailing slots that
+        # are padding in every row of the batch. Exact (a masked slot gets weight 0) and
+        # ~4x less work for the node MLP, which is most of this network's cost.
+        if self.trim_padding:
+            used = circle_mask.any(0).nonzero()
+            kept = int(used[-1]) + 1 if len(used) else 0
+        else:
+            kept = padded
+        circles, circle_mask = circles[:, :kept], circle_mask[:, :kept]
         still = torch.zeros_like(circles)
         nodes = torch.cat([humans, torch.cat([circles, still], dim=-1)], dim=1)
-        mask = torch.cat([obs["human_mask"].bool(), obs["obstacle_circle_mask"].bool()], dim=1)
+        mask = torch.cat([obs["human_mask"].bool(), circle_mask], dim=1)
         robot_emb = self.robot_embed(robot)
         h = self.node_embed(nodes)
         v, w = robot_human_attention(self.rh_key(robot_emb), h, self.rh_query, self.rh_value,
                                      mask)
         m = obs["human_mask"].shape[1]
-        self.last_attention = {"rh": w[:, :m].detach(), "obstacles": w[:, m:].detach()}
+        w = w.detach()
+        self.last_attention = {"rh": w[:, :m],
+                               "obstacles": F.pad(w[:, m:], (0, padded - kept))}
         return torch.cat([self.rh_out(v), self.robot_out(robot_emb)], dim=-1)
 
 
