@@ -274,3 +274,30 @@ def test_the_grid_order_sets_the_run_order_and_never_the_names(tmp_path):
     for t in seed_major:
         policy, seed = t.name.split("-seed")
         assert f"policy={policy}" in t.overrides and f"seed={seed}" in t.overrides
+
+
+def test_a_sweep_folder_keeps_its_base_and_goes_on_wherever_it_is_moved(tmp_path):
+    import pytest
+
+    from heightnav.rl.config import load_train_config
+    from heightnav.sweep import SweepError, _spec_for, trials
+
+    base = _base(tmp_path, total_steps=5 * 128)
+    spec = _spec(tmp_path, {"seed": [0, 1]})
+    out = tmp_path / "sweep"
+    _spec_for(spec, out)
+    # the same spec again, its base re-written with other comments: the same sweep
+    base.write_text("# reworded\n" + base.read_text())
+    _spec_for(spec, out)
+    moved = tmp_path / "elsewhere" / "sweep"
+    moved.parent.mkdir()
+    out.rename(moved)
+    base.unlink()
+    kept = _spec_for(None, moved)
+    assert kept["base"] == str((moved / "base.yaml").resolve())
+    assert [t.name for t in trials(kept, moved)] == ["seed0", "seed1"]
+    assert load_train_config(kept["base"], trials(kept, moved)[1].overrides).total_steps == 640
+    # a spec whose base trains differently is another sweep
+    _base(tmp_path, total_steps=6 * 128)
+    with pytest.raises(SweepError, match="holds another sweep"):
+        _spec_for(spec, moved)

@@ -1,4 +1,4 @@
-base: /work/main/src/heightnav/configs/height.yaml
+base: base.yaml
 grid:
   seed:
   - 0

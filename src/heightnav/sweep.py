@@ -11,7 +11,8 @@ A spec (YAML) names a base training config, a grid and, optionally, the evaluati
     eval: {scenarios: all, episodes: 500}
     retries: 2                     # a crashed trial is resumed this many times
 
-Each trial is an ordinary run folder ``OUT/<trial>/`` (``heightnav train --resume``,
+``OUT/sweep.yaml`` keeps the spec and ``OUT/base.yaml`` a copy of its base, so ``heightnav
+sweep OUT`` goes on from the folder alone, wherever it is moved. Each trial is an ordinary run folder ``OUT/<trial>/`` (``heightnav train --resume``,
 ``eval --checkpoints`` and ``plot-curve`` work on it). The sweep is idempotent: run the
 same command again and finished trials are skipped, unfinished ones resume from their
 last checkpoint. A trial that crashes is resumed from its checkpoint up to ``retries``
@@ -32,6 +33,7 @@ import itertools
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -44,6 +46,7 @@ import yaml
 
 STATE_FILE = "sweep_trial.json"
 SPEC_COPY = "sweep.yaml"
+BASE_COPY = "base.yaml"
 
 
 class SweepError(ValueError):
@@ -399,13 +402,27 @@ def _spec_for(spec_path: str | Path | None, out: Path) -> dict[str, Any]:
         return load_spec(stored)
     spec = load_spec(spec_path)
     if stored.exists():
-        if load_spec(stored) != spec:
+        if _same_sweep(load_spec(stored)) != _same_sweep(spec):
             raise SweepError(f"{out} holds another sweep ({stored}): use a new --out, or "
                              "run it with its own spec")
     else:
         out.mkdir(parents=True, exist_ok=True)
-        stored.write_text(yaml.safe_dump(spec, sort_keys=False))
-    return spec
+        kept = dict(spec)
+        if spec.get("base"):
+            # a copy of the base beside the spec: the folder moves to another checkout or
+            # machine (and later trials train with the settings the first ones had)
+            shutil.copyfile(spec["base"], out / BASE_COPY)
+            kept["base"] = BASE_COPY
+        stored.write_text(yaml.safe_dump(kept, sort_keys=False))
+    return load_spec(stored)
+
+
+def _same_sweep(spec: dict[str, Any]) -> dict[str, Any]:
+    """A spec with its base replaced by the base's settings, for comparing two specs
+    whose bases are different files (the one given and the sweep folder's copy)."""
+    if not spec.get("base"):
+        return spec
+    return {**spec, "base": yaml.safe_load(Path(spec["base"]).read_text())}
 
 
 def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> None:

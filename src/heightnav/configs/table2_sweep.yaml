@@ -1,7 +1,7 @@
 # Table II of the paper as one sweep: every learned method, three seeds, on the faithful
 # `train` scenario with configs/height.yaml's PPO settings, then 500 test episodes per
 # setting and the report. Run it with
-#   heightnav sweep configs/table2_sweep.yaml --out runs/table2 --max-parallel 1
+#   heightnav sweep configs/table2_sweep.yaml --out runs/table2 --max-parallel 2
 # and again after any interruption (finished trials are skipped, the others resume);
 # `heightnav sweep runs/table2 --status` shows where it stands. `seed` is listed first, so
 # seed 0 of every method trains before any second seed: a one-seed Table II is complete
@@ -11,7 +11,9 @@
 base: height.yaml
 grid:
   seed: [0, 1, 2]
-  policy: [height, homogat, dsrnn, astar_cnn, drl_vo, height_no_attn, height_rh, height_hh]
+  # DS-RNN last: it trains ~3x slower than HEIGHT here (~4.5 h on one core; its
+  # encoder runs an MLP over ~110-160 obstacle circles per step)
+  policy: [height, homogat, astar_cnn, drl_vo, height_no_attn, height_rh, height_hh, dsrnn]
   set:
     total_steps: [20000000]
     # height.yaml's network sizes are HEIGHT's keywords: every method here uses its own
