@@ -74,8 +74,8 @@ def main() -> None:
                                  (f"minibatch fwd+bwd, {t_len}x{batch}", minibatch, True)):
         full = trimmed = float("inf")
         for _ in range(2):  # alternate, so drift hits both
-            full = min(full, _best(lambda: run(False, obs, backward)))
-            trimmed = min(trimmed, _best(lambda: run(True, obs, backward)))
+            full = min(full, _best(lambda o=obs, b=backward: run(False, o, b)))
+            trimmed = min(trimmed, _best(lambda o=obs, b=backward: run(True, o, b)))
         rows.append((label, full, trimmed))
     net.trim_padding = True
     for label, full, trimmed in rows:

@@ -12,8 +12,9 @@ A spec (YAML) names a base training config, a grid and, optionally, the evaluati
     retries: 2                     # a crashed trial is resumed this many times
 
 ``OUT/sweep.yaml`` keeps the spec and ``OUT/base.yaml`` a copy of its base, so ``heightnav
-sweep OUT`` goes on from the folder alone, wherever it is moved. Each trial is an ordinary run folder ``OUT/<trial>/`` (``heightnav train --resume``,
-``eval --checkpoints`` and ``plot-curve`` work on it). The sweep is idempotent: run the
+sweep OUT`` goes on from the folder alone, wherever it is moved. Each trial is an ordinary
+run folder ``OUT/<trial>/`` (``heightnav train --resume``, ``eval --checkpoints`` and
+``plot-curve`` work on it). The sweep is idempotent: run the
 same command again and finished trials are skipped, unfinished ones resume from their
 last checkpoint. A trial that crashes is resumed from its checkpoint up to ``retries``
 times, then marked failed with its error; the other trials go on. Ctrl-C stops every
