@@ -113,6 +113,10 @@ def _ship_and_check(out, models):
     rate = ev["scenarios"]["train"]["success_rate"]
     assert "homogat-seed1" in card and f"| train | {rate:.3f} (" in card
     assert "Test: 3 episodes per setting" in card and "policy=homogat" in card
+    # the card's train command names the copy in its own folder, never the sweep's base
+    assert "`heightnav train --config run/config.yaml`" in card and "base.yaml" not in card
+    from heightnav.rl.config import load_train_config
+    assert load_train_config(folder / "run" / "config.yaml").policy == "homogat"
     for f in ("config.yaml", "scenario.yaml", "progress.csv", "eval.json.gz"):
         assert (folder / "run" / f).stat().st_size > 0
     assert (folder / "learning_curve.png").stat().st_size > 0

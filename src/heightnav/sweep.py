@@ -470,10 +470,12 @@ def ship_trial(out: str | Path, trial_name: str, name: str, models_dir: str | Pa
         done, total = trial.progress()
         raise ShipError(f"trial {trial_name!r} is not finished ({done}/{total} updates); "
                         f"continue it with: heightnav sweep {out}")
-    base = f" --config {shown_path(Path(spec['base']))}" if spec.get("base") else ""
-    sets = f" --set {' '.join(trial.overrides)}" if trial.overrides else ""
-    command = (f"`heightnav train{base}{sets}` (the base config as the sweep spec names "
-               f"it), or the whole sweep: `heightnav sweep {shown_path(out)}`")
+    # the trial's own config (copied into the card's run/), not the sweep's base: the
+    # card must not name a file of a sweep folder that may not travel with it
+    sets = f": `--set {' '.join(trial.overrides)}` on the sweep's base" if trial.overrides else ""
+    command = (f"`heightnav train --config run/config.yaml` (in this folder, the trial's "
+               f"settings as run{sets}), or the whole sweep: `heightnav sweep "
+               f"{shown_path(out)}`")
     title = f"{name}: {trial_name} of the sweep `{out.name}`"
     return ship_run(trial.folder, name, models_dir, weights, command=command, title=title,
                     overwrite=overwrite)
