@@ -1,6 +1,7 @@
-"""DS-RNN's encoder on real observations with and without skipping the obstacle-circle
-slots that are padding in every row of the batch (``DSRNN.trim_padding``), one thread,
-measured alternately in one process.
+"""``dsrnn_circles`` (DS-RNN as the paper's text describes it): its encoder on real
+observations with and without skipping the obstacle-circle slots that are padding in
+every row of the batch (``DSRNNCircles.trim_padding``), one thread, measured
+alternately in one process.
 
     python benchmarks/dsrnn_padding.py [T] [B]
 
@@ -23,8 +24,8 @@ from heightnav.sim.env import BatchedNavEnv
 
 
 def _observations(num_envs: int, steps: int, seed: int) -> dict[str, torch.Tensor]:
-    net_keys = make("dsrnn").obs_keys
-    env = BatchedNavEnv("train", num_envs, overrides=sensor_overrides("dsrnn"))
+    net_keys = make("dsrnn_circles").obs_keys
+    env = BatchedNavEnv("train", num_envs, overrides=sensor_overrides("dsrnn_circles"))
     obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     frames = []
@@ -49,7 +50,7 @@ def main() -> None:
     batch = int(sys.argv[2]) if len(sys.argv) > 2 else 32
     torch.set_num_threads(1)
     torch.manual_seed(0)
-    net = make("dsrnn")
+    net = make("dsrnn_circles")
     minibatch = _observations(batch, t_len, seed=0)
     rollout = _observations(256, 1, seed=1)
     mask = minibatch["obstacle_circle_mask"]

@@ -340,7 +340,8 @@ def test_optional_observation_modes_match_independent_computations():
 
     env = BatchedNavEnv("more_crowded", num_envs=8, overrides={
         "sensors.lidar_with_humans": True, "sensors.obstacle_circles": True,
-        "sensors.obstacle_edges": True, "sensors.occupancy_grid": True})
+        "sensors.obstacle_edges": True, "sensors.occupancy_grid": True,
+        "sensors.obstacle_vertices": True})
     obs, _ = env.reset(seed=0)
     s, sc = env.state, env.cfg.sensors
     H, hr, half = env.max_humans, env.cfg.humans.radius, env.cfg.world.arena_size / 2
@@ -395,6 +396,20 @@ def test_optional_observation_modes_match_independent_computations():
                     point = p0 + u * (p1 - p0)
                     gap = np.linalg.norm(circ - point, axis=1).min()
                     assert gap <= sc.obstacle_circle_spacing / 2 + 1e-4
+            # obstacle vertices: each rectangle's corners (not the walls), robot-relative,
+            # counter-clockwise, in the rectangles' order; padding zero and masked
+            vm = obs["obstacle_vertex_mask"][b]
+            assert vm.sum() == len(rects) and vm[:len(rects)].all()
+            assert not obs["obstacle_vertices"][b, ~vm].any()
+            corners = obs["obstacle_vertices"][b, vm].reshape(-1, 4, 2).astype(float) + [x, y]
+            ends = ref.static_segments(rects, half)[:-4].reshape(-1, 2)
+            for k, (cx, cy, hw, hh, _) in enumerate(rects):
+                np.testing.assert_allclose(corners[k].mean(0), [cx, cy], atol=1e-4)
+                px, py = corners[k, :, 0], corners[k, :, 1]
+                area = 0.5 * (px @ np.roll(py, -1) - py @ np.roll(px, -1))
+                assert area == pytest.approx(4 * hw * hh, rel=1e-4)  # > 0: counter-clockwise
+                for c in corners[k]:
+                    assert np.abs(ends - c).max(1).min() < 1e-4
         obs, *_ = env.step(rng.integers(0, 9, env.num_envs))
     assert occupied > 0
     base = BatchedNavEnv("train", num_envs=4)

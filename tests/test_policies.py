@@ -10,7 +10,8 @@ from heightnav.policies.base import masked_softmax
 from heightnav.policies.gru import masked_gru_sequence
 from heightnav.sim.env import BatchedNavEnv
 
-HUMAN_SET = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn")
+HUMAN_SET = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn",
+             "dsrnn_circles")
 
 
 def _net(name, **kw):
@@ -26,7 +27,8 @@ def _obs(net, batch=8, seed=3):
     if (batch, seed) not in _OBS_CACHE:
         everything = make("height", scenario="train")
         everything.obs_keys = (*everything.obs_keys, "lidar", "human_grid", "obstacle_circles",
-                               "obstacle_circle_mask", "waypoints", "subgoal")
+                               "obstacle_circle_mask", "obstacle_vertices",
+                               "obstacle_vertex_mask", "waypoints", "subgoal")
         _OBS_CACHE[batch, seed] = policy_inputs(everything, "train", batch, seed)
     return {k: _OBS_CACHE[batch, seed][k].clone() for k in net.obs_keys}
 
@@ -55,7 +57,8 @@ def test_registry_lists_every_network_and_rejects_unknown_names():
         assert _net(name).num_parameters() > 0
     with pytest.raises(KeyError, match="unknown policy"):
         make("no_such_policy")
-    assert sensor_overrides("dsrnn") == {"sensors.obstacle_circles": True}
+    assert sensor_overrides("dsrnn") == {"sensors.obstacle_vertices": True}
+    assert sensor_overrides("dsrnn_circles") == {"sensors.obstacle_circles": True}
 
 
 @pytest.mark.parametrize("name", HUMAN_SET)
@@ -75,8 +78,8 @@ def test_padded_slots_never_reach_the_output(name):
     torch.testing.assert_close(out.state, ref.state, rtol=0, atol=0)
 
 
-def test_padded_obstacle_circles_never_reach_dsrnn_output():
-    net = _net("dsrnn")
+def test_padded_obstacle_circles_never_reach_dsrnn_circles_output():
+    net = _net("dsrnn_circles")
     obs = _obs(net)
     ref = _step(net, obs)
     changed = {k: v.clone() for k, v in obs.items()}
@@ -86,8 +89,55 @@ def test_padded_obstacle_circles_never_reach_dsrnn_output():
     torch.testing.assert_close(_step(net, changed).logits, ref.logits, rtol=0, atol=0)
 
 
-def test_dsrnn_skipping_all_padding_circle_slots_changes_nothing_but_the_work():
+def test_dsrnn_keeps_no_edge_state_for_padding_and_padding_never_reaches_later_steps():
     net = _net("dsrnn")
+    rng = np.random.default_rng(4)
+    clean = _with_humans(_obs(net), 4, rng)
+    obstacle_pad = ~clean["obstacle_vertex_mask"]
+    assert obstacle_pad.any() and clean["obstacle_vertex_mask"].any()
+    states = [net.initial_state(8), net.initial_state(8)]
+    start = torch.zeros(8, dtype=torch.bool)
+    for _ in range(3):
+        noisy = {k: v.clone() for k, v in clean.items()}
+        noisy["humans"][:, 4:] = torch.from_numpy(rng.normal(0, 50, (8, 7, 4)).astype(np.float32))
+        noisy["obstacle_vertices"][obstacle_pad] = torch.from_numpy(
+            rng.normal(0, 50, (int(obstacle_pad.sum()), 8)).astype(np.float32))
+        with torch.no_grad():
+            outs = [net(o, h, start) for o, h in zip((clean, noisy), states, strict=True)]
+        torch.testing.assert_close(outs[1].logits, outs[0].logits, rtol=0, atol=0)
+        torch.testing.assert_close(outs[1].state, outs[0].state, rtol=0, atol=0)
+        states = [o.state for o in outs]
+    _, _, spatial = net._split(states[0])
+    slots = torch.cat([clean["human_mask"], clean["obstacle_vertex_mask"]], dim=1)
+    assert spatial.abs().sum(-1)[slots].min() > 0 and not spatial[~slots].any()
+
+
+def test_dsrnn_sequence_equals_stepping_while_slots_come_and_go():
+    # humans entering and leaving detection every step, and an episode start: the
+    # sequence path must reset exactly the edge states the stepping path resets
+    net = _net("dsrnn")
+    rng = np.random.default_rng(7)
+    base = _with_humans(_obs(net, batch=4), 11, rng)
+    t_len = 5
+    seq = {k: v[None].repeat(t_len, *([1] * v.dim())) for k, v in base.items()}
+    seq["humans"] = torch.from_numpy(rng.normal(0, 3, (t_len, 4, 11, 4)).astype(np.float32))
+    seq["human_mask"] = torch.from_numpy(rng.random((t_len, 4, 11)) < 0.5)
+    starts = torch.zeros(t_len, 4, dtype=torch.bool)
+    starts[2, 1] = True
+    h0 = net.initial_state(4)
+    with torch.no_grad():
+        out = net.forward_sequence(seq, h0, starts)
+        h, logits = h0, []
+        for t in range(t_len):
+            step = net({k: v[t] for k, v in seq.items()}, h, starts[t])
+            h = step.state
+            logits.append(step.logits)
+    torch.testing.assert_close(out.logits, torch.stack(logits), rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(out.state, h, rtol=1e-4, atol=1e-5)
+
+
+def test_dsrnn_circles_skipping_all_padding_slots_changes_nothing_but_the_work():
+    net = _net("dsrnn_circles")
     obs = _obs(net, batch=16)
     mask = obs["obstacle_circle_mask"]
     used = mask.sum(1)
@@ -174,7 +224,7 @@ def test_episode_start_resets_the_recurrent_state(name):
     assert not torch.allclose(kept.state, fresh.state)
 
 
-@pytest.mark.parametrize("name", ["height", "homogat", "dsrnn"])
+@pytest.mark.parametrize("name", ["height", "homogat", "dsrnn", "dsrnn_circles"])
 def test_sequence_forward_equals_stepping(name):
     net = _net(name)
     overrides = sensor_overrides(name)
@@ -249,6 +299,8 @@ def test_gradients_reach_every_parameter(name):
     net = make(name, scenario="train")
     obs = _with_humans(_obs(net, 6), 5, np.random.default_rng(5)) if "humans" in net.obs_keys \
         else _obs(net, 6)
+    # a robot in motion (a reset one stands: v = w = 0 would starve inputs made of them)
+    obs["robot"][:, 5:7] = torch.tensor([[0.3, -0.2]])
     seq = {k: v[None].expand(2, *v.shape) for k, v in obs.items()}
     out = net.forward_sequence(seq, torch.randn(6, net.hidden_size),
                                torch.zeros(2, 6, dtype=torch.bool))

@@ -182,7 +182,7 @@ def test_non_finite_loss_stops_and_keeps_the_last_good_checkpoint(tmp_path):
     torch.testing.assert_close(kept["model"]["actor_out.weight"], good["actor_out.weight"])
 
 
-@pytest.mark.parametrize("policy", ["astar_cnn", "drl_vo", "dsrnn", "homogat"])
+@pytest.mark.parametrize("policy", ["astar_cnn", "drl_vo", "dsrnn", "dsrnn_circles", "homogat"])
 def test_every_baseline_network_trains_and_evaluates(tmp_path, policy):
     # planner-made inputs (A* waypoints, pure-pursuit sub-goal) and extra sensors included
     cfg = _tiny_config(policy=policy, policy_kwargs={}, total_steps=2 * 64, rollout_steps=8,

@@ -155,7 +155,7 @@ def test_node_refuses_what_it_cannot_run(tmp_path):
                              "scenario": scenario.to_dict(), "model": net.state_dict()},
                             tmp_path / "dsrnn.pt")
     code, out = _fails_at_start(tmp_path, policy=dsrnn)
-    assert code == 2 and "obstacle_circles" in out and "Traceback" not in out, out
+    assert code == 2 and "obstacle_vertices" in out and "Traceback" not in out, out
     bad = tmp_path / "bad.onnx"
     bad.write_bytes(np.random.default_rng(0).bytes(2000))
     code, out = _fails_at_start(tmp_path, policy=bad)

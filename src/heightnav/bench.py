@@ -14,6 +14,7 @@ ALL_SENSORS = {
     "sensors.lidar_with_humans": True,
     "sensors.obstacle_circles": True,
     "sensors.obstacle_edges": True,
+    "sensors.obstacle_vertices": True,
     "sensors.occupancy_grid": True,
 }
 

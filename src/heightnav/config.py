@@ -313,11 +313,15 @@ class SensorConfig:
     lidar_with_humans: bool = False
     """Also compute a lidar scan that includes humans (A*+CNN, DRL-VO)."""
     obstacle_circles: bool = False
-    """Also compute obstacles as small circles (DS-RNN)."""
+    """Also compute obstacles as small circles (``dsrnn_circles``, DS-RNN as the paper's
+    text describes it)."""
     obstacle_circle_spacing: float = 0.4
     """Spacing of those circles along rectangle edges (m)."""
     max_obstacle_circles: int = 0
     """Padded number of obstacle circles; 0 derives it from obstacle size bounds."""
+    obstacle_vertices: bool = False
+    """Also return each obstacle rectangle's 4 corners relative to the robot (DS-RNN as
+    the authors ran it, ``dsrnn_obs_vertex``)."""
     obstacle_edges: bool = False
     """Also return obstacle edges as segments relative to the robot (ORCA planner)."""
     occupancy_grid: bool = False

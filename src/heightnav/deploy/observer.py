@@ -147,5 +147,6 @@ class DeployObserver:
                 self._buf["point_cloud"], self._buf["humans"], self._buf["human_mask"],
                 self._detected, np.zeros((1, 0), np.float32), False, empty2,
                 np.zeros((1, 0), np.bool_), np.zeros((1, 0, 4), np.float32),
+                np.zeros((1, 0), np.bool_), np.zeros((1, 0, 8), np.float32),
                 np.zeros((1, 0), np.bool_), np.zeros((1, 0, 0), np.float32), 0.25)
         return {k2: v2.copy() for k2, v2 in self._buf.items()}

@@ -1,8 +1,9 @@
 """Policies and planners behind one registry.
 
-Learned networks (``height`` and its ablations, ``homogat``, ``dsrnn``, ``astar_cnn``,
-``drl_vo``) are :class:`~heightnav.policies.base.RecurrentActorCritic` modules built
-with ``make(name, scenario=..., **overrides)``. Model-based controllers (``dwa``,
+Learned networks (``height`` and its ablations, ``homogat``, ``dsrnn`` (and
+``dsrnn_circles``), ``astar_cnn``, ``drl_vo``) are
+:class:`~heightnav.policies.base.RecurrentActorCritic` modules built with
+``make(name, scenario=..., **overrides)``. Model-based controllers (``dwa``,
 ``orca`` - heightnav's tuned ones -, ``dwa_reference``, ``orca_reference`` - the paper's
 baselines as the authors ran them -, ``social_force``, ``astar`` and the demo's
 ``goal_seeker``, and ``stand_still``, the unavoidable-collision baseline) are callables
@@ -22,7 +23,7 @@ from .simple import GoalSeeker, StandStill
 
 def _network_registry() -> dict[str, Any]:
     # torch is imported only when a network is asked for: the simulator works without it
-    from .baselines import DRLVO, DSRNN, AStarCNN, HomoGAT
+    from .baselines import DRLVO, DSRNN, AStarCNN, DSRNNCircles, HomoGAT
     from .height import HeightNet
 
     return {
@@ -32,13 +33,14 @@ def _network_registry() -> dict[str, Any]:
         "height_hh": partial(HeightNet, hh_attention=True, rh_attention=False),
         "homogat": HomoGAT,
         "dsrnn": DSRNN,
+        "dsrnn_circles": DSRNNCircles,
         "astar_cnn": AStarCNN,
         "drl_vo": DRLVO,
     }
 
 
 NETWORKS = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn",
-            "astar_cnn", "drl_vo")
+            "dsrnn_circles", "astar_cnn", "drl_vo")
 PLANNERS = {"goal_seeker": GoalSeeker, "dwa": DWA, "orca": ORCAPlanner,
             "social_force": SocialForce, "astar": AStarPurePursuit,
             "dwa_reference": DWAReference, "orca_reference": ORCAReference,

@@ -2,8 +2,12 @@
 
 * ``HomoGAT``: one shared self-attention over [robot, point cloud, human] tokens; the
   robot token's attended value (the weighted sum of all embeddings) feeds the GRU.
-* ``DSRNN``: RH attention + GRU; static obstacles are small circles (zero-velocity
-  "humans" in the attended set), no point cloud.
+* ``DSRNN``: the structural RNN the authors ran as DS-RNN (``dsrnn_obs_vertex``): one
+  GRU state per spatial edge (each detected human, each obstacle given by its 4
+  corners), a temporal-edge GRU over the robot's motion, attention of the temporal edge
+  over the spatial ones, and a node GRU; no point cloud.
+* ``DSRNNCircles``: DS-RNN as the paper's text describes it: RH attention + GRU over the
+  humans and small circles along the obstacle edges, no point cloud.
 * ``AStarCNN``: 1D-CNN over a lidar scan that includes humans, plus the robot state, the
   goal and 6 A* waypoints; no human detections.
 * ``DRLVO``: 2D-CNN over a robot-centred human occupancy grid, 1D-CNN over the lidar,
@@ -16,20 +20,26 @@ world coordinates) are produced by the A* / pure-pursuit planners.
 
 from __future__ import annotations
 
+import math
+
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
 from ..config import ScenarioConfig
+from ..sim.actions import N_ACTIONS
 from .base import (
     MaskedMultiHeadAttention,
+    PolicyOutput,
     RecurrentActorCritic,
     conv1d_stack,
     init_linear,
+    masked_softmax,
     mlp,
     robot_frame,
     robot_human_attention,
 )
+from .gru import MaskedGRU
 
 
 def _points_in_robot_frame(robot: Tensor, points: Tensor, absolute: bool) -> Tensor:
@@ -80,7 +90,11 @@ class HomoGAT(RecurrentActorCritic):
         return self.merge(out[:, 0])
 
 
-class DSRNN(RecurrentActorCritic):
+class DSRNNCircles(RecurrentActorCritic):
+    """DS-RNN as the paper's text describes it: RH attention + GRU over the humans and
+    small circles along the obstacle edges (zero-velocity "humans"); ``dsrnn`` is the one
+    the authors trained for Table II."""
+
     obs_keys = ("robot", "humans", "human_mask", "obstacle_circles", "obstacle_circle_mask")
     sensor_overrides = {"sensors.obstacle_circles": True}
     trim_padding = True
@@ -137,6 +151,148 @@ class DSRNN(RecurrentActorCritic):
         self.last_attention = {"rh": w[:, :m],
                                "obstacles": F.pad(w[:, m:], (0, padded - kept))}
         return torch.cat([self.rh_out(v), self.robot_out(robot_emb)], dim=-1)
+
+
+class DSRNN(RecurrentActorCritic):
+    """DS-RNN as the authors trained it for the paper's Table II (their
+    ``dsrnn_obs_vertex``; Liu et al., ICRA 2021), a structural RNN:
+
+    * spatial edges: each detected human (robot-frame position and velocity, mapped to 8
+      numbers by a linear layer) and each obstacle (its 4 corners in the robot frame, 8
+      numbers); one GRU (shared weights) with a state of its own per edge slot;
+    * the temporal edge: a GRU over the robot's own motion (v, w);
+    * attention of the temporal edge's output over the spatial edges' outputs;
+    * the robot node: a GRU over the robot state (with its absolute position, as the
+      authors' robot node has: the walls are in no other input), the temporal edge and
+      the attended spatial edges; the actor and critic read its state.
+
+    Mended, not copied: padded slots are masked (the authors fill them with 15 and
+    attend to them), scores are scaled by 1/sqrt(d) (theirs by num_edges/sqrt(d), which
+    changes with the padding), and a slot's edge state is zeroed while it is padding.
+
+    The recurrent state is node | temporal edge | one state per spatial slot, so
+    ``hidden_size`` (the state width storage and export use) is
+    ``node_rnn_size + edge_rnn_size * (1 + max_humans + max_obstacles)``.
+    """
+
+    obs_keys = ("robot", "humans", "human_mask", "obstacle_vertices", "obstacle_vertex_mask")
+    sensor_overrides = {"sensors.obstacle_vertices": True}
+
+    def __init__(self, scenario: str | ScenarioConfig = "train", node_rnn_size: int = 128,
+                 edge_rnn_size: int = 128, edge_embed_size: int = 64,
+                 node_embed_size: int = 64, attention_size: int = 128,
+                 head_sizes: tuple[int, ...] = (256, 256)) -> None:
+        super().__init__(scenario, node_rnn_size, head_sizes)
+        self.num_humans = self.cfg.max_humans
+        self.num_obstacles = self.cfg.max_obstacles
+        self.num_spatial = self.num_humans + self.num_obstacles
+        self.node_rnn_size, self.edge_rnn_size = int(node_rnn_size), int(edge_rnn_size)
+        self.human_to_edge = init_linear(nn.Linear(4, 8))  # to the obstacles' 8 numbers
+        self.spatial_embed = mlp([8, edge_embed_size])
+        self.spatial_gru = MaskedGRU(edge_embed_size, edge_rnn_size)
+        self.temporal_embed = mlp([2, edge_embed_size])
+        self.temporal_gru = MaskedGRU(edge_embed_size, edge_rnn_size)
+        self.attention_temporal = init_linear(nn.Linear(edge_rnn_size, attention_size), 1.0)
+        self.attention_spatial = init_linear(nn.Linear(edge_rnn_size, attention_size), 1.0)
+        self.node_embed = mlp([9, node_embed_size])
+        self.edges_embed = mlp([2 * edge_rnn_size, node_embed_size])
+        self.node_gru = MaskedGRU(2 * node_embed_size, node_rnn_size)
+        self.actor = mlp([node_rnn_size, *self.head_sizes], nn.Tanh)
+        self.actor_out = init_linear(nn.Linear(self.head_sizes[-1], N_ACTIONS), 0.01)
+        self.critic = mlp([node_rnn_size, *self.head_sizes], nn.Tanh)
+        self.critic_out = init_linear(nn.Linear(self.head_sizes[-1], 1), 1.0)
+        self.hidden_size = self.node_rnn_size + self.edge_rnn_size * (1 + self.num_spatial)
+
+    def _inputs(self, obs: dict[str, Tensor]) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """(N, ...) observations -> robot node (N, 9), temporal edge (N, 2), spatial
+        edges (N, S, 8) and their mask (N, S)."""
+        robot_raw = obs["robot"].float()
+        feats, humans = robot_frame(robot_raw, obs["humans"].float())
+        n = robot_raw.shape[0]
+        corners = obs["obstacle_vertices"].float().view(n, self.num_obstacles * 4, 2)
+        corners = _points_in_robot_frame(robot_raw, corners, absolute=False)
+        dt = self.param_dtype
+        robot_node = torch.cat([feats, robot_raw[:, :2]], dim=-1).to(dt)
+        temporal = feats[:, 3:5].to(dt)  # v, w
+        spatial = torch.cat([self.human_to_edge(humans.to(dt)),
+                             corners.reshape(n, self.num_obstacles, 8).to(dt)], dim=1)
+        mask = torch.cat([obs["human_mask"].bool(), obs["obstacle_vertex_mask"].bool()], dim=1)
+        return robot_node, temporal, spatial, mask
+
+    def _split(self, state: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        node, edge = self.node_rnn_size, self.edge_rnn_size
+        return (state[:, :node], state[:, node:node + edge],
+                state[:, node + edge:].reshape(-1, self.num_spatial, edge))
+
+    def _attend(self, temporal: Tensor, spatial: Tensor, mask: Tensor) -> Tensor:
+        """Attention of the temporal edge (N, E) over the spatial edges (N, S, E); the
+        value is the edge state itself, as in the authors' network."""
+        query = self.attention_temporal(temporal)
+        key = self.attention_spatial(spatial)
+        scores = (key * query[:, None, :]).sum(-1) / math.sqrt(query.shape[-1])
+        weights = masked_softmax(scores, mask)
+        self.last_attention = {"rh": weights[:, :self.num_humans].detach(),
+                               "obstacles": weights[:, self.num_humans:].detach()}
+        return (weights[..., None] * spatial).sum(1)
+
+    def _node_input(self, robot_node: Tensor, temporal: Tensor, attended: Tensor) -> Tensor:
+        return self.node_gru.project(torch.cat(
+            [self.node_embed(robot_node),
+             self.edges_embed(torch.cat([temporal.to(attended.dtype), attended], dim=-1))],
+            dim=-1))
+
+    def forward(self, obs: dict[str, Tensor], state: Tensor, episode_start: Tensor) -> PolicyOutput:
+        robot_node, temporal_in, spatial_in, mask = self._inputs(obs)
+        batch = robot_node.shape[0]
+        keep = (~episode_start.bool()).to(robot_node.dtype)[:, None]
+        node_h, temporal_h, spatial_h = self._split(state.to(robot_node.dtype) * keep)
+        temporal_h = self.temporal_gru.step(
+            self.temporal_gru.project(self.temporal_embed(temporal_in)), temporal_h)
+        x_spatial = self.spatial_gru.project(self.spatial_embed(spatial_in))
+        spatial_h = self.spatial_gru.step(x_spatial.reshape(batch * self.num_spatial, -1),
+                                          spatial_h.reshape(batch * self.num_spatial, -1))
+        spatial_h = spatial_h.view(batch, self.num_spatial, -1)
+        attended = self._attend(temporal_h, spatial_h, mask)
+        node_h = self.node_gru.step(self._node_input(robot_node, temporal_h, attended),
+                                    node_h.to(attended.dtype))
+        logits, value = self._heads(node_h)
+        spatial_h = spatial_h * mask[..., None].to(spatial_h.dtype)  # padding keeps no state
+        new_state = torch.cat([node_h, temporal_h.to(node_h.dtype),
+                               spatial_h.flatten(1).to(node_h.dtype)], dim=-1)
+        return PolicyOutput(logits, value, new_state)
+
+    def forward_sequence(self, obs: dict[str, Tensor], state: Tensor,
+                         episode_starts: Tensor) -> PolicyOutput:
+        """:meth:`forward` over T steps; each recurrence runs as one
+        :func:`~heightnav.policies.gru.masked_gru_sequence` (the edge GRUs do not depend
+        on the node's state, so they run first, over all T steps)."""
+        t_len, batch = episode_starts.shape
+        slots = self.num_spatial
+        flat = {k: v.reshape(t_len * batch, *v.shape[2:]) for k, v in obs.items()}
+        robot_node, temporal_in, spatial_in, mask = self._inputs(flat)
+        keep = (~episode_starts.bool()).float()[..., None]  # (T, B, 1)
+        node0, temporal0, spatial0 = self._split(state)
+        temporal = self.temporal_gru.sequence(
+            self.temporal_gru.project(self.temporal_embed(temporal_in)).view(t_len, batch, -1),
+            temporal0, keep)
+        # a slot's state goes on only where it held an edge at the step before (the
+        # state given for step 0 has its padding zeroed already)
+        valid = mask.view(t_len, batch, slots).float()
+        held = torch.cat([torch.ones_like(valid[:1]), valid[:-1]])
+        keep_spatial = (keep * held).reshape(t_len, batch * slots, 1)
+        x_spatial = self.spatial_gru.project(self.spatial_embed(spatial_in))
+        spatial = self.spatial_gru.sequence(x_spatial.view(t_len, batch * slots, -1),
+                                            spatial0.reshape(batch * slots, -1), keep_spatial)
+        spatial = spatial.view(t_len * batch, slots, -1)
+        attended = self._attend(temporal.view(t_len * batch, -1), spatial.to(x_spatial.dtype),
+                                mask)
+        x_node = self._node_input(robot_node, temporal.view(t_len * batch, -1), attended)
+        node = self.node_gru.sequence(x_node.view(t_len, batch, -1), node0, keep)
+        out = node.to(x_node.dtype)
+        logits, value = self._heads(out)
+        last_spatial = spatial.view(t_len, batch, slots, -1)[-1] * valid[-1][..., None]
+        final = torch.cat([node[-1], temporal[-1], last_spatial.flatten(1).float()], dim=-1)
+        return PolicyOutput(logits, value, final)
 
 
 class AStarCNN(RecurrentActorCritic):

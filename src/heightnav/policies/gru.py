@@ -94,3 +94,37 @@ def masked_gru_sequence(x_proj: Tensor, h0: Tensor, keep: Tensor, weight: Tensor
                         bias: Tensor) -> Tensor:
     """The GRU states after each of T steps (T, B, H); see the module docstring."""
     return MaskedGRUSequence.apply(x_proj, h0, keep, weight, bias)
+
+
+class MaskedGRU(torch.nn.Module):
+    """A GRU as the networks' cores write it (gate order r, z, n; orthogonal weights per
+    gate, zero biases), for networks with more than one recurrence (``dsrnn``):
+    ``project`` the inputs once for all rows, then ``step`` one step or run a
+    ``sequence`` with :func:`masked_gru_sequence`."""
+
+    def __init__(self, input_size: int, hidden_size: int) -> None:
+        super().__init__()
+        self.hidden_size = int(hidden_size)
+        self.input = torch.nn.Linear(input_size, 3 * hidden_size)
+        self.hidden = torch.nn.Linear(hidden_size, 3 * hidden_size)
+        for lin in (self.input, self.hidden):
+            for i in range(3):
+                torch.nn.init.orthogonal_(lin.weight.data[i * hidden_size:(i + 1) * hidden_size])
+            torch.nn.init.zeros_(lin.bias)
+
+    def project(self, x: Tensor) -> Tensor:
+        return self.input(x)
+
+    def step(self, x_proj: Tensor, h: Tensor) -> Tensor:
+        """One step from the projected input (N, 3H) and the state (N, H)."""
+        gh = self.hidden(h)
+        xr, xz, xn = x_proj.chunk(3, dim=-1)
+        hr, hz, hn = gh.chunk(3, dim=-1)
+        r = torch.sigmoid(xr + hr)
+        z = torch.sigmoid(xz + hz)
+        n = torch.tanh(xn + r * hn)
+        return (1.0 - z) * n + z * h
+
+    def sequence(self, x_proj: Tensor, h0: Tensor, keep: Tensor) -> Tensor:
+        """T steps: x_proj (T, N, 3H), h0 (N, H), keep (T, N, 1) -> states (T, N, H)."""
+        return masked_gru_sequence(x_proj, h0, keep, self.hidden.weight, self.hidden.bias)

@@ -123,6 +123,9 @@ def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], 
         v = 4 * cfg.max_obstacles + 4
         shapes["obstacle_edges"] = ((v, 4), np.float32)
         shapes["obstacle_edge_mask"] = ((v,), np.bool_)
+    if s.obstacle_vertices:
+        shapes["obstacle_vertices"] = ((cfg.max_obstacles, 8), np.float32)
+        shapes["obstacle_vertex_mask"] = ((cfg.max_obstacles,), np.bool_)
     if s.occupancy_grid:
         shapes["human_grid"] = ((s.grid_size, s.grid_size), np.float32)
     return shapes
@@ -168,6 +171,7 @@ class BatchedNavEnv:
         # the observation kernel computes in float64 and stores straight into these
         self._empty2 = np.zeros((b, 0, 2), np.float32)
         self._empty4 = np.zeros((b, 0, 4), np.float32)
+        self._empty8 = np.zeros((b, 0, 8), np.float32)
         self._emptyg = np.zeros((b, 0, 0), np.float32)
         self._emptym = np.zeros((b, 0), np.bool_)
         self._ray_table = ray_table(self.cfg.sensors.num_rays)
@@ -304,6 +308,8 @@ class BatchedNavEnv:
             buf.get("obstacle_circle_mask", self._emptym),
             buf.get("obstacle_edges", self._empty4),
             buf.get("obstacle_edge_mask", self._emptym),
+            buf.get("obstacle_vertices", self._empty8),
+            buf.get("obstacle_vertex_mask", self._emptym),
             buf.get("human_grid", self._emptyg), sc.grid_resolution,
         )
 

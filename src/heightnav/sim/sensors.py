@@ -19,7 +19,9 @@ Keys (shapes per env; all float32 except masks, which are bool):
 Optional keys (computed only when enabled in ``sensors``):
 ``lidar`` (R,) the same rays including humans; ``obstacle_circles`` (C, 2) and
 ``obstacle_circle_mask`` (C,): small circles of radius spacing/2 along obstacle edges,
-relative to the robot (world frame); ``obstacle_edges`` (V, 4) and
+relative to the robot (world frame); ``obstacle_vertices`` (O, 8) and
+``obstacle_vertex_mask`` (O,): each obstacle rectangle's 4 corners relative to the robot
+(world frame, DS-RNN as the authors ran it); ``obstacle_edges`` (V, 4) and
 ``obstacle_edge_mask`` (V,): obstacle and wall segments ``[ax, ay, bx, by]`` relative
 to the robot; ``human_grid`` (G, G): detected humans rasterized in the robot frame
 (row = forward, column = left, robot at the centre).
@@ -41,7 +43,7 @@ from .world import observed_pose
 @njit(cache=True)
 def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
             want_lidar,
-            circles, circle_mask, edges, edge_mask, grid, grid_res):
+            circles, circle_mask, edges, edge_mask, vertices, vertex_mask, grid, grid_res):
     """Fill the observation arrays of every env with ``mask[b]``; ``detected`` (B, H)
     marks which humans (by simulator index) are in this observation.
 
@@ -50,15 +52,15 @@ def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected,
     H = S.pos.shape[1] - 1
     n_rays = point_cloud.shape[1]
     _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
-             want_lidar, circles, circle_mask, edges, edge_mask, grid, grid_res,
-             np.empty(n_rays), np.empty(n_rays), np.empty(n_rays, np.int64),
+             want_lidar, circles, circle_mask, edges, edge_mask, vertices, vertex_mask, grid,
+             grid_res, np.empty(n_rays), np.empty(n_rays), np.empty(n_rays, np.int64),
              np.zeros(H, np.bool_), np.empty(H), np.empty(H, np.int64))
 
 
 @leaf
 def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
-             want_lidar, circles, circle_mask, edges, edge_mask, grid, grid_res,
-             dist, full, hit, seen, order_d, order_i):
+             want_lidar, circles, circle_mask, edges, edge_mask, vertices, vertex_mask, grid,
+             grid_res, dist, full, hit, seen, order_d, order_i):
     """:func:`observe` with its scratch arrays given (allocation-free, see ``jit.leaf``)."""
     n_env = S.pos.shape[0]
     H = S.pos.shape[1] - 1
@@ -159,6 +161,8 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
                 edges[b, e, :] = 0.0
                 edge_mask[b, e] = False
                 e += 1
+        if vertices.shape[1] > 0:
+            _obstacle_vertices(S, b, rx, ry, vertices[b], vertex_mask[b])
         if grid.shape[1] > 0:
             _human_grid(humans[b], human_mask[b], th, hr, grid_res, grid[b])
 
@@ -195,6 +199,30 @@ def _obstacle_circles(S, b, rx, ry, out, out_mask):
         out[c, 1] = 0.0
         out_mask[c] = False
         c += 1
+
+
+@leaf
+def _obstacle_vertices(S, b, rx, ry, out, out_mask):
+    """The 4 corners of every obstacle rectangle (not the walls) relative to the robot
+    (world-frame axes), ``[x0, y0, ..., x3, y3]`` counter-clockwise from the corner at
+    (-half width, -half length) of the rectangle's own frame (``world._build_edges``'s
+    order)."""
+    n = S.n_rects[b]
+    for k in range(n):
+        cx, cy, hw, hh, ang = S.rects[b, k]
+        c = math.cos(ang)
+        s = math.sin(ang)
+        for m in range(4):
+            lx = -hw if m == 0 or m == 3 else hw
+            ly = -hh if m < 2 else hh
+            out[k, 2 * m] = cx + c * lx - s * ly - rx
+            out[k, 2 * m + 1] = cy + s * lx + c * ly - ry
+        out_mask[k] = True
+    k = n  # padding: clear only what an earlier call filled
+    while k < out.shape[0] and out_mask[k]:
+        out[k, :] = 0.0
+        out_mask[k] = False
+        k += 1
 
 
 @leaf
