@@ -342,3 +342,20 @@ def test_subgoal_steering_reads_the_subgoal_instead_of_the_goal():
     assert (other - ref).abs().max() > 1e-4
     with pytest.raises(ValueError, match="subgoal_lookahead"):
         make("height", scenario="train", subgoal_lookahead=-1.0)
+
+
+def test_without_rh_attention_the_humans_are_summed_so_the_crowd_size_counts():
+    # the authors' ablation sums the human embeddings: a second person standing exactly
+    # where the first stands changes the features (a mean would not see them)
+    net = _net("height_hh")
+    one = _with_humans(_obs(net), 1, np.random.default_rng(2))
+    two = {k: v.clone() for k, v in one.items()}
+    two["humans"][:, 1] = two["humans"][:, 0]
+    two["human_mask"][:, 1] = True
+    net_no_hh = _net("height_no_attn")
+    for model in (net, net_no_hh):
+        with torch.no_grad():
+            f1, f2 = model.encode(one), model.encode(two)
+        rh_part = slice(0, model.rh_out[0].out_features)
+        assert not torch.allclose(f1[:, rh_part], f2[:, rh_part])
+        torch.testing.assert_close(f1[:, rh_part.stop:], f2[:, rh_part.stop:])

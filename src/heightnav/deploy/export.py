@@ -207,8 +207,7 @@ class NumpyHeightPolicy:
             self.last_attention["rh"] = wts
             v_h = np.einsum("bn,bnd->bd", wts, _lin(h, self.rh_value, 0))
         else:
-            cnt = np.maximum(mask.sum(1, keepdims=True), 1)
-            v_h = (h * mask[..., None]).sum(1) / cnt
+            v_h = (h * mask[..., None]).sum(1)  # policies.height.masked_sum
         v_rh = _lin(v_h, self.rh_out, 1)
         pc = np.asarray(obs["point_cloud"], np.float32) / m["point_cloud_scale"]
         v_o = _lin(self._cnn(pc), self.obstacle_out, 1)

@@ -11,8 +11,11 @@ Data flow per step (sizes are the reference implementation's, CrowdNav_HEIGHT):
     [v_RH, v_R, v_O] (128) --GRU 128--> actor / critic MLPs (256, 256, tanh)
 
 Ablations (paper Sec. V-C): ``hh_attention=False`` drops the HH self-attention (the
-human embedding MLP stays); ``rh_attention=False`` replaces the RH attention by a masked
-mean over the humans. Both off is "no attn". Scores are scaled by sqrt(d) only.
+human embedding MLP stays); ``rh_attention=False`` replaces the RH attention by the sum of
+the visible humans' embeddings (the authors' ablation sums them,
+``selfAttn_srnn_merge_lidar.py:93-95``, padding included; a sum, unlike a mean, still
+tells how many people there are). Both off is "no attn". Scores are scaled by sqrt(d)
+only.
 """
 
 from __future__ import annotations
@@ -32,10 +35,9 @@ from .base import (
 )
 
 
-def masked_mean(x: Tensor, mask: Tensor) -> Tensor:
-    """Mean of x (N, M, D) over visible rows; zeros when none is visible."""
-    m = mask.to(x.dtype)[..., None]
-    return (x * m).sum(1) / m.sum(1).clamp(min=1.0)
+def masked_sum(x: Tensor, mask: Tensor) -> Tensor:
+    """Sum of x (N, M, D) over the visible rows; zeros when none is visible."""
+    return (x * mask.to(x.dtype)[..., None]).sum(1)
 
 
 class HeightNet(RecurrentActorCritic):
@@ -133,7 +135,7 @@ class HeightNet(RecurrentActorCritic):
                                               self.rh_value, mask)
             attn["rh"] = w_rh.detach()
         else:
-            v_h = masked_mean(h, mask)
+            v_h = masked_sum(h, mask)
         v_rh = self.rh_out(v_h)
 
         pc = obs["point_cloud"].to(dtype) / self.point_cloud_scale
