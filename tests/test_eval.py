@@ -163,6 +163,17 @@ def test_exact_mcnemar_gives_the_textbook_values():
     assert mcnemar_exact(5, 5) == 1.0 and mcnemar_exact(0, 0) == 1.0
 
 
+def test_holm_correction_gives_the_textbook_answer():
+    from heightnav.eval.report import holm_significant
+
+    # m = 4: 0.005 <= 0.05/4 and 0.01 <= 0.05/3 hold, 0.03 > 0.05/2 stops the procedure
+    # (0.04 is not tested, although 0.04 < 0.05: it would be without the correction)
+    assert holm_significant([0.01, 0.04, 0.03, 0.005]) == [True, False, False, True]
+    assert holm_significant([0.2, 0.01], alpha=0.05) == [False, True]
+    assert holm_significant([0.03, 0.03], alpha=0.05) == [False, False]
+    assert holm_significant([]) == []
+
+
 def test_paired_report_and_seed_spread_on_a_constructed_example(tmp_path):
     from heightnav.eval.report import paired_success, report
 
@@ -185,7 +196,7 @@ def test_paired_report_and_seed_spread_on_a_constructed_example(tmp_path):
         paths.append(path)
     md = report(paths, paired_against="height-seed0")
     assert "| train | height | 2 | 0.800 | 0.141 |" in md  # sd of 0.9, 0.7 = 0.1414
-    assert "| train | dsrnn-seed0 | 20 | 10 | 0 | +0.500 | 0.00195 * |" in md
+    assert "| train | dsrnn-seed0 | 20 | 10 | 0 | +0.500 | 0.00195 * † |" in md
     assert "| train | height-seed1 | 20 | 0 | 0 | +0.000 | 1 |" in md
     assert main(["report", *map(str, paths), "--paired-against", "nobody"]) == 2
 

@@ -190,28 +190,47 @@ def paired_success(records_a: list[dict], records_b: list[dict]) -> dict[str, An
             "p_value": mcnemar_exact(only_a, only_b)}
 
 
+def holm_significant(p_values: list[float], alpha: float = 0.05) -> list[bool]:
+    """Holm's step-down test over a family of p-values: which stay significant at
+    family-wise error ``alpha`` (the k-th smallest is compared with alpha / (m - k + 1),
+    stopping at the first that fails)."""
+    order = sorted(range(len(p_values)), key=lambda i: p_values[i])
+    keep = [False] * len(p_values)
+    for rank, i in enumerate(order):
+        if p_values[i] > alpha / (len(p_values) - rank):
+            break
+        keep[i] = True
+    return keep
+
+
 def paired_table(results: list[dict[str, Any]], against: str, alpha: float = 0.05) -> str:
     """``against`` vs every other method on each scenario's shared episodes: exact
-    McNemar test on success, '*' where p < alpha."""
+    McNemar test on success, '*' where p < alpha, '†' where the difference also survives
+    Holm's correction over all the table's tests (many methods x settings: some p <
+    0.05 by chance alone)."""
     ref = next((r for r in results if r["name"] == against), None)
     if ref is None:
         raise ValueError(f"--paired-against {against!r}: no result of that name "
                          f"({', '.join(r['name'] for r in results)})")
-    lines = [f"| Scenario | {against} vs | episodes | only {against} | only other | "
-             "success diff | p (McNemar) |", "|---|---|---|---|---|---|---|"]
+    rows = []
     for scen, mine in ref["scenarios"].items():
         for other in results:
             theirs = other["scenarios"].get(scen)
             if other is ref or theirs is None or "records" not in mine \
                     or "records" not in theirs:
                 continue
-            t = paired_success(mine["records"], theirs["records"])
-            mark = " *" if t["p_value"] < alpha else ""
-            lines.append(f"| {scen} | {method_label(other['name'])} | {t['pairs']} | "
-                         f"{t['only_first']} | {t['only_second']} | {t['difference']:+.3f} | "
-                         f"{t['p_value']:.3g}{mark} |")
+            rows.append((scen, other, paired_success(mine["records"], theirs["records"])))
+    family = holm_significant([t["p_value"] for _, _, t in rows], alpha)
+    lines = [f"| Scenario | {against} vs | episodes | only {against} | only other | "
+             "success diff | p (McNemar) |", "|---|---|---|---|---|---|---|"]
+    for (scen, other, t), holm in zip(rows, family, strict=True):
+        mark = (" *" if t["p_value"] < alpha else "") + (" †" if holm else "")
+        lines.append(f"| {scen} | {method_label(other['name'])} | {t['pairs']} | "
+                     f"{t['only_first']} | {t['only_second']} | {t['difference']:+.3f} | "
+                     f"{t['p_value']:.3g}{mark} |")
     return "\n".join(lines) + f"\n\n\\* p < {alpha}: the success rates differ on the same " \
-        "episodes.\n"
+        f"episodes; † still so after Holm's correction over the table's {len(rows)} tests " \
+        f"(family-wise error {alpha}).\n"
 
 
 def seed_table(results: list[dict[str, Any]]) -> str:
