@@ -196,6 +196,7 @@ def test_paired_report_and_seed_spread_on_a_constructed_example(tmp_path):
         paths.append(path)
     md = report(paths, paired_against="height-seed0")
     assert "| train | height | 2 | 0.800 | 0.141 |" in md  # sd of 0.9, 0.7 = 0.1414
+    assert "| train | dsrnn | 1 |" not in md  # one seed has no spread to show
     assert "| train | dsrnn-seed0 | 20 | 10 | 0 | +0.500 | 0.00195 * † |" in md
     assert "| train | height-seed1 | 20 | 0 | 0 | +0.000 | 1 |" in md
     assert main(["report", *map(str, paths), "--paired-against", "nobody"]) == 2

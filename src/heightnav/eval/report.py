@@ -247,6 +247,7 @@ def seed_table(results: list[dict[str, Any]]) -> str:
             if _finite(metrics.get("success_rate")):
                 groups.setdefault((m.group(1) + m.group(2), scen), []).append(
                     metrics["success_rate"])
+    groups = {key: vals for key, vals in groups.items() if len(vals) > 1}
     if not groups:
         return ""
     lines = ["| Scenario | Method | seeds | success mean | sd |", "|---|---|---|---|---|"]
