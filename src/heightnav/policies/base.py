@@ -27,7 +27,7 @@ from torch.distributions import Categorical
 
 from ..config import ScenarioConfig, load_scenario
 from ..sim.actions import N_ACTIONS
-from .gru import masked_gru_sequence
+from .gru import gru_step, masked_gru_sequence
 
 
 class PolicyOutput(NamedTuple):
@@ -218,13 +218,7 @@ class RecurrentActorCritic(nn.Module):
         return torch.zeros(batch, self.hidden_size, device=device)
 
     def _gru_step(self, x_proj: Tensor, h: Tensor) -> Tensor:
-        gh = self.gru_hidden(h)
-        xr, xz, xn = x_proj.chunk(3, dim=-1)
-        hr, hz, hn = gh.chunk(3, dim=-1)
-        r = torch.sigmoid(xr + hr)
-        z = torch.sigmoid(xz + hz)
-        n = torch.tanh(xn + r * hn)
-        return (1.0 - z) * n + z * h
+        return gru_step(x_proj, self.gru_hidden(h), h)
 
     def _heads(self, out: Tensor) -> tuple[Tensor, Tensor]:
         logits = self.actor_out(self.actor(out))

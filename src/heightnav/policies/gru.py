@@ -90,6 +90,17 @@ class MaskedGRUSequence(torch.autograd.Function):
                 grad_bias.to(b_dtype))
 
 
+def gru_step(x_proj: Tensor, gh: Tensor, h: Tensor) -> Tensor:
+    """One GRU step from the projected input (N, 3H), the projected state W_h h + b_h
+    (N, 3H) and the state (N, H); gate order r, z, n."""
+    xr, xz, xn = x_proj.chunk(3, dim=-1)
+    hr, hz, hn = gh.chunk(3, dim=-1)
+    r = torch.sigmoid(xr + hr)
+    z = torch.sigmoid(xz + hz)
+    n = torch.tanh(xn + r * hn)
+    return (1.0 - z) * n + z * h
+
+
 def masked_gru_sequence(x_proj: Tensor, h0: Tensor, keep: Tensor, weight: Tensor,
                         bias: Tensor) -> Tensor:
     """The GRU states after each of T steps (T, B, H); see the module docstring."""
@@ -117,13 +128,7 @@ class MaskedGRU(torch.nn.Module):
 
     def step(self, x_proj: Tensor, h: Tensor) -> Tensor:
         """One step from the projected input (N, 3H) and the state (N, H)."""
-        gh = self.hidden(h)
-        xr, xz, xn = x_proj.chunk(3, dim=-1)
-        hr, hz, hn = gh.chunk(3, dim=-1)
-        r = torch.sigmoid(xr + hr)
-        z = torch.sigmoid(xz + hz)
-        n = torch.tanh(xn + r * hn)
-        return (1.0 - z) * n + z * h
+        return gru_step(x_proj, self.hidden(h), h)
 
     def sequence(self, x_proj: Tensor, h0: Tensor, keep: Tensor) -> Tensor:
         """T steps: x_proj (T, N, 3H), h0 (N, H), keep (T, N, 1) -> states (T, N, H)."""

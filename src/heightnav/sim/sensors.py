@@ -37,7 +37,7 @@ from numba import njit
 from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
 from .jit import leaf
 from .rng import normal
-from .world import observed_pose
+from .world import observed_pose, rect_corner
 
 
 @njit(cache=True)
@@ -204,19 +204,13 @@ def _obstacle_circles(S, b, rx, ry, out, out_mask):
 @leaf
 def _obstacle_vertices(S, b, rx, ry, out, out_mask):
     """The 4 corners of every obstacle rectangle (not the walls) relative to the robot
-    (world-frame axes), ``[x0, y0, ..., x3, y3]`` counter-clockwise from the corner at
-    (-half width, -half length) of the rectangle's own frame (``world._build_edges``'s
-    order)."""
+    (world-frame axes), ``[x0, y0, ..., x3, y3]`` in ``world.rect_corner``'s order."""
     n = S.n_rects[b]
     for k in range(n):
-        cx, cy, hw, hh, ang = S.rects[b, k]
-        c = math.cos(ang)
-        s = math.sin(ang)
         for m in range(4):
-            lx = -hw if m == 0 or m == 3 else hw
-            ly = -hh if m < 2 else hh
-            out[k, 2 * m] = cx + c * lx - s * ly - rx
-            out[k, 2 * m + 1] = cy + s * lx + c * ly - ry
+            x, y = rect_corner(S.rects[b, k], m)
+            out[k, 2 * m] = x - rx
+            out[k, 2 * m + 1] = y - ry
         out_mask[k] = True
     k = n  # padding: clear only what an earlier call filled
     while k < out.shape[0] and out_mask[k]:

@@ -96,20 +96,27 @@ def _place_obstacles(S, P, L, b):
     S.n_rects[b] = n
 
 
+@njit(cache=True, inline="always")
+def rect_corner(rect, m):
+    """Corner ``m`` (0-3) of a rectangle ``[cx, cy, half width, half length, angle]``,
+    counter-clockwise from (-half width, -half length) of its own frame: the one corner
+    order of the polygons (``_build_edges``) and the obstacle-vertex sensor."""
+    cx, cy, hw, hh, ang = rect[0], rect[1], rect[2], rect[3], rect[4]
+    lx = -hw if m == 0 or m == 3 else hw
+    ly = -hh if m < 2 else hh
+    c = math.cos(ang)
+    s = math.sin(ang)
+    return cx + c * lx - s * ly, cy + s * lx + c * ly
+
+
 @njit(cache=True)
 def _build_edges(S, P, b):
     """Obstacle polygons for ORCA and rays: rectangles CCW, then the arena CW."""
     poly = np.empty((4, 2))
     count = 0
     for k in range(S.n_rects[b]):
-        cx, cy, hw, hh, ang = S.rects[b, k]
-        c = math.cos(ang)
-        s = math.sin(ang)
         for m in range(4):
-            lx = -hw if m == 0 or m == 3 else hw
-            ly = -hh if m < 2 else hh
-            poly[m, 0] = cx + c * lx - s * ly
-            poly[m, 1] = cy + s * lx + c * ly
+            poly[m, 0], poly[m, 1] = rect_corner(S.rects[b, k], m)
         count = _add_polygon(poly, S.verts[b], S.nxt[b], S.prv[b], S.vdir[b], S.convex[b],
                              count)
     h = P.half
