@@ -204,9 +204,13 @@ class RecurrentActorCritic(nn.Module):
             for i in range(3):
                 nn.init.orthogonal_(lin.weight.data[i * hs:(i + 1) * hs])
             nn.init.zeros_(lin.bias)
-        self.actor = mlp([hs, *self.head_sizes], nn.Tanh)
+        self._build_heads(hs)
+
+    def _build_heads(self, input_size: int) -> None:
+        """The actor (9 logits) and critic MLPs over the recurrent output."""
+        self.actor = mlp([input_size, *self.head_sizes], nn.Tanh)
         self.actor_out = init_linear(nn.Linear(self.head_sizes[-1], N_ACTIONS), 0.01)
-        self.critic = mlp([hs, *self.head_sizes], nn.Tanh)
+        self.critic = mlp([input_size, *self.head_sizes], nn.Tanh)
         self.critic_out = init_linear(nn.Linear(self.head_sizes[-1], 1), 1.0)
 
     # -- to be defined by subclasses ---------------------------------------------------

@@ -27,7 +27,6 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from ..config import ScenarioConfig
-from ..sim.actions import N_ACTIONS
 from .base import (
     MaskedMultiHeadAttention,
     PolicyOutput,
@@ -197,10 +196,7 @@ class DSRNN(RecurrentActorCritic):
         self.node_embed = mlp([9, node_embed_size])
         self.edges_embed = mlp([2 * edge_rnn_size, node_embed_size])
         self.node_gru = MaskedGRU(2 * node_embed_size, node_rnn_size)
-        self.actor = mlp([node_rnn_size, *self.head_sizes], nn.Tanh)
-        self.actor_out = init_linear(nn.Linear(self.head_sizes[-1], N_ACTIONS), 0.01)
-        self.critic = mlp([node_rnn_size, *self.head_sizes], nn.Tanh)
-        self.critic_out = init_linear(nn.Linear(self.head_sizes[-1], 1), 1.0)
+        self._build_heads(node_rnn_size)
         self.hidden_size = self.node_rnn_size + self.edge_rnn_size * (1 + self.num_spatial)
 
     def _inputs(self, obs: dict[str, Tensor]) -> tuple[Tensor, Tensor, Tensor, Tensor]:
