@@ -161,7 +161,10 @@ def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
     while not world.exists() and time.monotonic() < deadline:
         time.sleep(0.1)
     node = subprocess.Popen([*cli, "run", "--policy", str(policy), "--world", str(world),
-                             "--duration", "120", "--ros-args", "-p", "use_sim_time:=true"],
+                             "--duration", "120", "--ros-args", "-p", "use_sim_time:=true",
+                             # parity, not the safety stops (test_ros_faults has those):
+                             # a starved CI core must not trip the 0.5 s default
+                             "-p", "stale_timeout:=3.0"],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         bridge_out, _ = bridge.communicate(timeout=150)

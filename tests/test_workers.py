@@ -267,10 +267,20 @@ def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path, monkeypatch
 
     ckpt["config"]["bf16"] = "auto"
     _torch.save(ckpt, out / "checkpoints" / "latest.pt")
+    from heightnav.rl import hardware
+
     monkeypatch.setattr(Trainer, "_choose_bf16",
                         lambda self: pytest.fail("a resumed run timed bf16 again"))
+    monkeypatch.setattr(hardware, "cpu_bf16_units", lambda: True)
     resumed = Trainer(cfg, out, resume=True, progress=False)
     assert resumed.cfg.bf16 == "auto" and resumed.bf16 is True
+    # the same run moved to a CPU without bf16 units (where torch's bf16 update is
+    # ~20x slower) continues in fp32
+    monkeypatch.setattr(hardware, "cpu_bf16_units", lambda: False)
+    moved = Trainer(cfg, out, resume=True, progress=False)
+    assert moved.bf16 is False
+    moved.train(max_updates=1)
+    assert load_checkpoint(out)["runtime"] == {"bf16": False, "device": "cpu"}
 
 
 def test_a_helper_seen_dying_a_moment_after_its_sockets_close_is_still_reported(tmp_path):

@@ -21,6 +21,7 @@ import dataclasses
 import math
 import os
 import signal
+import sys
 import time
 from collections import deque
 from pathlib import Path
@@ -224,7 +225,7 @@ class Trainer:
                                     self.net.hidden_size, self.device)
         if bf16 is None and ckpt is not None and cfg.bf16 == "auto" and \
                 ckpt.get("runtime", {}).get("device") == self.device.type:
-            bf16 = bool(ckpt["runtime"]["bf16"])  # a resumed run keeps its precision
+            bf16 = self._resumed_bf16(bool(ckpt["runtime"]["bf16"]))
         self.bf16 = self._choose_bf16() if bf16 is None else bf16
         # a signal sets _signal_received at any moment; _stop_signal is the decision to
         # stop, taken by every rank at the same update from rank 0's gathered flag (a
@@ -253,6 +254,17 @@ class Trainer:
             if cfg.num_envs % (w * cfg.ppo.num_minibatches) == 0:
                 return w
         return 1
+
+    def _resumed_bf16(self, saved: bool) -> bool:
+        """The precision a resumed ``auto`` run keeps: the saved one (a re-timed choice
+        could flip on noise and make a resume differ from an unbroken run), unless the
+        run was saved in bf16 and moved to a CPU without bf16 units, where torch's bf16
+        update is ~20x slower (measured: 14 s vs 0.7 s an update on an AVX2 EPYC)."""
+        if saved and self.device.type == "cpu" and hardware.cpu_bf16_units() is False:
+            print("resume: this CPU has no bf16 units (AMX / AVX512-BF16); the run "
+                  "continues in fp32", file=sys.stderr, flush=True)
+            return False
+        return saved
 
     def _choose_bf16(self) -> bool:
         """The ``bf16`` setting resolved on this machine (rank 0; helpers are told)."""
