@@ -305,3 +305,64 @@ def test_a_sweep_folder_keeps_its_base_and_goes_on_wherever_it_is_moved(tmp_path
     _base(tmp_path, total_steps=6 * 128)
     with pytest.raises(SweepError, match="holds another sweep"):
         _spec_for(spec, moved)
+
+
+def test_a_packed_sweep_goes_on_where_the_original_stopped(tmp_path):
+    """--pack: a finished trial keeps weights only (and counts as finished and
+    evaluated), an unfinished one its full checkpoint; the packed folder goes on."""
+    import gzip
+
+    import pytest
+
+    from heightnav.eval.evaluate import evaluate, write_results
+    from heightnav.rl.config import load_train_config
+    from heightnav.rl.ppo import Trainer
+    from heightnav.sweep import SweepError, _spec_for, pack_sweep, trials
+
+    _base(tmp_path)
+    spec = _spec(tmp_path, {"seed": [0, 1, 2]}, eval={"scenarios": "train", "episodes": 2})
+    out = tmp_path / "sweep"
+    kept = _spec_for(spec, out)
+    done, stopped, _untouched = trials(kept, out)
+    Trainer(load_train_config(kept["base"], done.overrides), done.folder,
+            progress=False).train()
+    results = evaluate(str(done.folder / "checkpoints" / "latest.pt"), "train", 2,
+                       progress=False)
+    results["name"] = done.name
+    write_results(results, str(done.folder / "eval.json"), None)
+    Trainer(load_train_config(kept["base"], stopped.overrides), stopped.folder,
+            progress=False).train(max_updates=1)
+
+    dest = tmp_path / "packed"
+    lines = pack_sweep(out, dest)
+    assert [ln.split(":")[0] for ln in lines] == ["seed0", "seed1"]  # seed2 never started
+    assert "finished, weights only, evaluated" in lines[0]
+    assert "at update 1 of 3, resumable" in lines[1]
+    small = load_checkpoint(dest / "seed0" / "checkpoints" / "latest.pt")
+    assert "optimizer" not in small and small["counters"]["update"] == 3
+    assert set(small["model"]) == set(load_checkpoint(done.folder)["model"])
+    assert (dest / "seed1" / "checkpoints" / "latest.pt").read_bytes() == \
+        (stopped.folder / "checkpoints" / "latest.pt").read_bytes()
+    assert not list(dest.glob("*/checkpoints/update_*.pt"))
+    assert json.loads(gzip.decompress((dest / "seed0" / "eval.json.gz").read_bytes())) == \
+        json.loads((done.folder / "eval.json").read_text())
+    # packing again: the same bytes (gzip without a timestamp), a README beside is kept
+    (dest / "README.md").write_text("notes")
+    first = (dest / "seed0" / "eval.json.gz").read_bytes()
+    pack_sweep(out, dest)
+    assert (dest / "seed0" / "eval.json.gz").read_bytes() == first
+    assert (dest / "README.md").read_text() == "notes"
+    with pytest.raises(SweepError, match="not a packed sweep"):
+        pack_sweep(out, tmp_path)  # a folder with other things in it
+
+    # the packed folder, alone, goes on: seed0 skipped, seed1 resumed, seed2 trained
+    out.rename(tmp_path / "gone")
+    proc = _sweep(str(dest))
+    log, _ = proc.communicate(timeout=400)
+    assert proc.returncode == 0, log
+    assert "seed0: finished, skipped" in log and "seed0: evaluating" not in log
+    assert "seed1: resuming" in log and "seed2: starting" in log
+    rows = list(csv.DictReader(open(dest / "seed1" / "progress.csv")))
+    assert [int(r["update"]) for r in rows] == [1, 2, 3]
+    table = (dest / "report" / "table.md").read_text()
+    assert all(f"| train | seed{k} |" in table for k in range(3))

@@ -337,6 +337,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.status:
         print(status(target), end="")
         return 0
+    if args.pack:
+        from .sweep import SweepError, pack_sweep
+
+        try:
+            for line in pack_sweep(target, args.pack):
+                print(f"  {line}")
+        except SweepError as err:
+            print(f"heightnav sweep --pack: {err}", file=sys.stderr)
+            return 2
+        return 0
     if target.is_dir():  # heightnav sweep OUT: continue the sweep stored there
         return run_sweep(None, target, args.max_parallel, args.cpus_per_run, args.backend,
                          args.address)
@@ -545,6 +555,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "package's src/heightnav/models/NAME.pt makes --policy NAME work)")
     sw.add_argument("--force", action="store_true",
                     help="--ship: replace an existing model card and weights")
+    sw.add_argument("--pack", default=None, metavar="DEST",
+                    help="copy the sweep to DEST with only what going on needs (latest "
+                         "checkpoints, weights only when finished; curves; test records "
+                         "gzipped), to commit or move it; `heightnav sweep DEST` goes on")
     sw.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("scenarios", help="list shipped scenarios")

@@ -481,6 +481,78 @@ def ship_trial(out: str | Path, trial_name: str, name: str, models_dir: str | Pa
                     overwrite=overwrite)
 
 
+PACKED_FILES = ("config.yaml", "scenario.yaml", "progress.csv", "eval.csv", STATE_FILE)
+
+
+def pack_sweep(out: str | Path, dest: str | Path) -> list[str]:
+    """``heightnav sweep OUT --pack DEST``: the sweep with only what going on needs, small
+    enough to commit or copy to another machine: the spec and base, and per trial its
+    config, scenario, curves, state, test records gzipped and ``checkpoints/latest.pt``
+    (weights only for a finished trial, the full resumable checkpoint otherwise; the
+    numbered checkpoints are left out). ``heightnav sweep DEST`` then goes on from there.
+    Each trial folder of DEST is replaced whole; other files in DEST (a README) are kept.
+    Stop the sweep first: a trial still training would be packed at its last checkpoint.
+    Returns one line per trial packed."""
+    import gzip
+
+    from .rl.checkpoint import strip_checkpoint
+
+    out, dest = Path(out), Path(dest)
+    spec = _spec_for(None, out)
+    if dest.resolve() == out.resolve():
+        raise SweepError(f"--pack {dest}: the sweep folder itself")
+    stored = dest / SPEC_COPY
+    if dest.exists() and any(dest.iterdir()) and not stored.exists():
+        raise SweepError(f"--pack {dest}: a folder that is not a packed sweep; give a new "
+                         "or empty one")
+    if stored.exists() and _same_sweep(load_spec(stored)) != _same_sweep(spec):
+        raise SweepError(f"--pack {dest}: it holds another sweep ({stored})")
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in (SPEC_COPY, BASE_COPY):
+        if (out / name).exists():
+            shutil.copyfile(out / name, dest / name)
+    lines = []
+    for t in trials(spec, out):
+        if not t.folder.is_dir():
+            continue
+        tmp = dest / f".{t.name}.packing"
+        shutil.rmtree(tmp, ignore_errors=True)
+        (tmp / "checkpoints").mkdir(parents=True)
+        for name in PACKED_FILES:
+            if (t.folder / name).exists():
+                shutil.copyfile(t.folder / name, tmp / name)
+        records = t.folder / "eval.json"
+        if records.exists():  # mtime 0 in the header: the same records, the same bytes
+            with open(records, "rb") as src, open(tmp / "eval.json.gz", "wb") as raw, \
+                    gzip.GzipFile(fileobj=raw, mode="wb", mtime=0, filename="") as zipped:
+                shutil.copyfileobj(src, zipped)
+        elif (t.folder / "eval.json.gz").exists():
+            shutil.copyfile(t.folder / "eval.json.gz", tmp / "eval.json.gz")
+        latest = t.folder / "checkpoints" / "latest.pt"
+        done, total = t.progress()
+        if t.finished():
+            strip_checkpoint(latest, tmp / "checkpoints" / "latest.pt")
+            what = "finished, weights only"
+        elif latest.exists():
+            shutil.copyfile(latest, tmp / "checkpoints" / "latest.pt")
+            what = f"at update {done} of {total}, resumable"
+        else:
+            what = "not started"
+        evaluated = ", evaluated" if (tmp / "eval.json.gz").exists() else ""
+        final = dest / t.name
+        if final.exists():
+            old = dest / f".{t.name}.old"
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(final, old)
+            os.replace(tmp, final)
+            shutil.rmtree(old)
+        else:
+            os.replace(tmp, final)
+        size = sum(f.stat().st_size for f in final.rglob("*") if f.is_file())
+        lines.append(f"{t.name}: {what}{evaluated} ({size / 1e6:.1f} MB)")
+    return lines
+
+
 def status(out: str | Path) -> str:
     """The table of ``heightnav sweep OUT --status``."""
     import csv
