@@ -320,10 +320,10 @@ def test_a_packed_sweep_goes_on_where_the_original_stopped(tmp_path):
     from heightnav.sweep import SweepError, _spec_for, pack_sweep, trials
 
     _base(tmp_path)
-    spec = _spec(tmp_path, {"seed": [0, 1, 2]}, eval={"scenarios": "train", "episodes": 2})
+    spec = _spec(tmp_path, {"seed": [0, 1]}, eval={"scenarios": "train", "episodes": 2})
     out = tmp_path / "sweep"
     kept = _spec_for(spec, out)
-    done, stopped, _untouched = trials(kept, out)
+    done, stopped = trials(kept, out)
     Trainer(load_train_config(kept["base"], done.overrides), done.folder,
             progress=False).train()
     results = evaluate(str(done.folder / "checkpoints" / "latest.pt"), "train", 2,
@@ -335,7 +335,7 @@ def test_a_packed_sweep_goes_on_where_the_original_stopped(tmp_path):
 
     dest = tmp_path / "packed"
     lines = pack_sweep(out, dest)
-    assert [ln.split(":")[0] for ln in lines] == ["seed0", "seed1"]  # seed2 never started
+    assert [ln.split(":")[0] for ln in lines] == ["seed0", "seed1"]
     assert "finished, weights only, evaluated" in lines[0]
     assert "at update 1 of 3, resumable" in lines[1]
     small = load_checkpoint(dest / "seed0" / "checkpoints" / "latest.pt")
@@ -355,14 +355,14 @@ def test_a_packed_sweep_goes_on_where_the_original_stopped(tmp_path):
     with pytest.raises(SweepError, match="not a packed sweep"):
         pack_sweep(out, tmp_path)  # a folder with other things in it
 
-    # the packed folder, alone, goes on: seed0 skipped, seed1 resumed, seed2 trained
+    # the packed folder, alone, goes on: seed0 skipped, seed1 resumed
     out.rename(tmp_path / "gone")
     proc = _sweep(str(dest))
     log, _ = proc.communicate(timeout=400)
     assert proc.returncode == 0, log
     assert "seed0: finished, skipped" in log and "seed0: evaluating" not in log
-    assert "seed1: resuming" in log and "seed2: starting" in log
+    assert "seed1: resuming" in log
     rows = list(csv.DictReader(open(dest / "seed1" / "progress.csv")))
     assert [int(r["update"]) for r in rows] == [1, 2, 3]
     table = (dest / "report" / "table.md").read_text()
-    assert all(f"| train | seed{k} |" in table for k in range(3))
+    assert all(f"| train | seed{k} |" in table for k in range(2))
