@@ -366,3 +366,27 @@ def test_a_packed_sweep_goes_on_where_the_original_stopped(tmp_path):
     assert [int(r["update"]) for r in rows] == [1, 2, 3]
     table = (dest / "report" / "table.md").read_text()
     assert all(f"| train | seed{k} |" in table for k in range(2))
+
+
+def test_only_runs_the_named_trials_in_the_grid_order(tmp_path, capsys):
+    import pytest
+
+    from heightnav.cli import main
+    from heightnav.sweep import SweepError, load_spec, select_trials, trials
+
+    _base(tmp_path)
+    spec = _spec(tmp_path, {"policy": ["height", "homogat"], "seed": [0, 1, 2]})
+    grid = trials(load_spec(spec), tmp_path)
+    picked = select_trials(grid, ["homogat-seed*", "height-seed2"])
+    assert [t.name for t in picked] == ["height-seed2", "homogat-seed0", "homogat-seed1",
+                                        "homogat-seed2"]
+    assert select_trials(grid, None) == grid
+    with pytest.raises(SweepError, match="hieght-seed0: no such trial"):
+        select_trials(grid, ["height-seed1", "hieght-seed0"])
+    # through the command: a typo fails before anything runs; a pattern runs just that
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(spec), "--out", str(out), "--only", "seed0"]) == 2
+    assert "seed0: no such trial" in capsys.readouterr().err
+    assert main(["sweep", str(spec), "--out", str(out), "--only", "homogat-seed1"]) == 0
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["homogat-seed1"]
+    assert load_checkpoint(out / "homogat-seed1")["counters"]["update"] == 3

@@ -347,14 +347,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             print(f"heightnav sweep --pack: {err}", file=sys.stderr)
             return 2
         return 0
+    only = [p for p in (args.only or "").split(",") if p.strip()] or None
     if target.is_dir():  # heightnav sweep OUT: continue the sweep stored there
         return run_sweep(None, target, args.max_parallel, args.cpus_per_run, args.backend,
-                         args.address)
+                         args.address, only)
     if args.out is None:
         print("heightnav sweep: give --out DIR for a new sweep", file=sys.stderr)
         return 2
     return run_sweep(target, args.out, args.max_parallel, args.cpus_per_run, args.backend,
-                     args.address)
+                     args.address, only)
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
@@ -555,6 +556,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "package's src/heightnav/models/NAME.pt makes --policy NAME work)")
     sw.add_argument("--force", action="store_true",
                     help="--ship: replace an existing model card and weights")
+    sw.add_argument("--only", default=None, metavar="PATTERNS",
+                    help="comma-separated glob patterns of trial names: run just those, "
+                         "in the grid's order (e.g. 'height-seed*,homogat-seed*'); the "
+                         "test evaluation runs when they have all finished")
     sw.add_argument("--pack", default=None, metavar="DEST",
                     help="copy the sweep to DEST with only what going on needs (latest "
                          "checkpoints, weights only when finished; curves; test records "

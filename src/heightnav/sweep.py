@@ -307,12 +307,13 @@ def _last_lines(path: Path, n: int = 3) -> str:
 
 def run_sweep(spec_path: str | Path | None, out: str | Path, max_parallel: int = 1,
               cpus_per_run: int | None = None, backend: str = "local",
-              address: str | None = None) -> int:
+              address: str | None = None, only: list[str] | None = None) -> int:
     """Train every unfinished trial, then evaluate and report. Returns the exit code:
-    0 all done, 1 some trial failed, 128 + signal when stopped by a signal."""
+    0 all done, 1 some trial failed, 128 + signal when stopped by a signal. ``only``
+    (glob patterns of trial names) runs just those trials, in the grid's order."""
     out = Path(out)
     spec = _spec_for(spec_path, out)
-    todo = trials(spec, out)
+    todo = select_trials(trials(spec, out), only)
     if backend == "ray":
         runner: LocalBackend | RayBackend = RayBackend(max_parallel, cpus_per_run, address)
     elif backend == "local":
@@ -323,6 +324,21 @@ def run_sweep(spec_path: str | Path | None, out: str | Path, max_parallel: int =
         return _drive(spec, todo, out, runner)
     finally:
         runner.close()
+
+
+def select_trials(grid: list[Trial], only: list[str] | None) -> list[Trial]:
+    """The trials whose names match one of the glob patterns ``only`` (all without),
+    in the grid's order; a pattern that matches no trial is an error (a typo would
+    otherwise run nothing and say nothing)."""
+    if not only:
+        return grid
+    from fnmatch import fnmatchcase
+
+    unmatched = [p for p in only if not any(fnmatchcase(t.name, p) for t in grid)]
+    if unmatched:
+        raise SweepError(f"--only {','.join(unmatched)}: no such trial; the trials are "
+                         f"{', '.join(t.name for t in grid)}")
+    return [t for t in grid if any(fnmatchcase(t.name, p) for p in only)]
 
 
 def _drive(spec: dict[str, Any], todo: list[Trial], out: Path, runner) -> int:
