@@ -14,6 +14,8 @@ from heightnav.policies import make
     {},
     {"hh_attention": False},
     {"rh_attention": False},
+    {"rh_attention": False, "sum_padding": True},
+    {"hh_attention": False, "rh_attention": False, "sum_padding": True},
     {"egocentric": False},
     {"human_embed_size": 64, "hh_heads": 4, "attention_out_proj": False,
      "head_sizes": (128, 128)},

@@ -6,7 +6,7 @@ import torch
 
 from heightnav.bench import policy_inputs
 from heightnav.policies import NETWORKS, make, sensor_overrides
-from heightnav.policies.base import masked_softmax
+from heightnav.policies.base import masked_softmax, robot_frame
 from heightnav.policies.gru import masked_gru_sequence
 from heightnav.sim.env import BatchedNavEnv
 
@@ -359,3 +359,32 @@ def test_without_rh_attention_the_humans_are_summed_so_the_crowd_size_counts():
         rh_part = slice(0, model.rh_out[0].out_features)
         assert not torch.allclose(f1[:, rh_part], f2[:, rh_part])
         torch.testing.assert_close(f1[:, rh_part.stop:], f2[:, rh_part.stop:])
+
+
+def test_sum_padding_sums_the_authors_dummy_person_in_every_empty_slot():
+    """sum_padding (the authors' no-RH ablation): each empty slot adds the embedding of a
+    person at (15, 15, 15, 15) in the robot frame, whatever the slot held; without it the
+    empty slots add nothing."""
+    from heightnav.policies.height import PADDING_VALUE, masked_sum
+
+    padded = _net("height_no_attn", sum_padding=True)
+    masked = _net("height_no_attn")
+    masked.load_state_dict(padded.state_dict())
+    rng = np.random.default_rng(4)
+    obs = _with_humans(_obs(padded), 3, rng)
+    other = _with_humans(obs, 3, rng)
+    other["humans"][:, :3] = obs["humans"][:, :3]  # same people, other garbage in padding
+    with torch.no_grad():
+        torch.testing.assert_close(padded.encode(obs), padded.encode(other))
+        rh_part = slice(0, padded.rh_out[0].out_features)
+        # the padded sum == the masked sum + (empty slots) x the dummy person's embedding
+        _, ego = robot_frame(obs["robot"].float(), obs["humans"].float())
+        dummy = padded.human_out(padded.human_embed(torch.full((1, 4), PADDING_VALUE)))
+        visible = masked_sum(padded.human_out(padded.human_embed(ego)), obs["human_mask"])
+        empty = (~obs["human_mask"]).sum(1, keepdim=True).float()
+        torch.testing.assert_close(padded.encode(obs)[:, rh_part],
+                                   padded.rh_out(visible + empty * dummy))
+        assert not torch.allclose(padded.encode(obs)[:, rh_part],
+                                  masked.encode(obs)[:, rh_part])
+    with pytest.raises(ValueError, match="sum_padding"):
+        make("height", scenario="train", sum_padding=True)  # RH attention has a mask

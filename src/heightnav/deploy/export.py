@@ -35,6 +35,7 @@ def height_arrays(net: Any, scenario: dict[str, Any] | None = None
     meta = {
         "format": EXPORT_FORMAT,
         "hh_attention": net.hh_attention, "rh_attention": net.rh_attention,
+        "sum_padding": net.sum_padding,
         "egocentric": net.egocentric, "point_cloud_scale": net.point_cloud_scale,
         "hh_heads": net.hh.heads if net.hh_attention else 0,
         "hh_out_proj": bool(net.hh_attention and "hh.out.weight" in sd),
@@ -171,6 +172,8 @@ class NumpyHeightPolicy:
             robot = robot.copy()
             robot[:, 2:4] = obs["subgoal"]
         robot, humans = self._features(robot, np.asarray(obs["humans"], np.float64))
+        if m.get("sum_padding"):  # policies.height.PADDING_VALUE in the empty slots
+            humans = np.where(mask[..., None], humans, 15.0)
         robot_emb = _lin(robot, self.robot_embed, 1)
         v_r = _lin(robot_emb, self.robot_out, 1)
         h = _lin(humans, self.human_embed, 1)
@@ -206,6 +209,8 @@ class NumpyHeightPolicy:
             wts *= mask / wts.sum(-1, keepdims=True)
             self.last_attention["rh"] = wts
             v_h = np.einsum("bn,bnd->bd", wts, _lin(h, self.rh_value, 0))
+        elif m.get("sum_padding"):
+            v_h = h.sum(1)
         else:
             v_h = (h * mask[..., None]).sum(1)  # policies.height.masked_sum
         v_rh = _lin(v_h, self.rh_out, 1)

@@ -12,10 +12,12 @@ Data flow per step (sizes are the reference implementation's, CrowdNav_HEIGHT):
 
 Ablations (paper Sec. V-C): ``hh_attention=False`` drops the HH self-attention (the
 human embedding MLP stays); ``rh_attention=False`` replaces the RH attention by the sum of
-the visible humans' embeddings (the authors' ablation sums them,
-``selfAttn_srnn_merge_lidar.py:93-95``, padding included; a sum, unlike a mean, still
-tells how many people there are). Both off is "no attn". Scores are scaled by sqrt(d)
-only.
+the visible humans' embeddings (a sum, unlike a mean, still tells how many people there
+are). The authors' ablation sums every slot, padding included
+(``selfAttn_srnn_merge_lidar.py:93-95``), and their padded slots hold a dummy person at
+(15, 15) with velocity (15, 15) (``crowd_sim_tb2_obs.py:137,166-167``): ``sum_padding=True``
+does the same, to test whether that is what makes their "no attn" row so much lower.
+Both off is "no attn". Scores are scaled by sqrt(d) only.
 """
 
 from __future__ import annotations
@@ -33,6 +35,9 @@ from .base import (
     robot_frame,
     robot_human_attention,
 )
+
+PADDING_VALUE = 15.0
+"""What the authors' observation puts in an empty human slot (every component)."""
 
 
 def masked_sum(x: Tensor, mask: Tensor) -> Tensor:
@@ -59,6 +64,7 @@ class HeightNet(RecurrentActorCritic):
         obstacle_out_size: int = 64,
         point_cloud_scale: float = 5.0,
         attention_out_proj: bool = True,
+        sum_padding: bool = False,
         subgoal_lookahead: float = 0.0,
         hidden_size: int = 128,
         head_sizes: tuple[int, ...] = (256, 256),
@@ -73,6 +79,9 @@ class HeightNet(RecurrentActorCritic):
             point_cloud_scale: ray distances are divided by this (m) before the CNN.
             attention_out_proj: keep the HH attention's output projection (reference);
                 it is redundant (a Linear follows) and False saves its cost.
+            sum_padding: without RH attention, sum every human slot as the authors'
+                code does, each padded slot holding their dummy person (15, 15, 15, 15
+                in the robot frame), instead of the detected people only.
             subgoal_lookahead: > 0 steers by a sub-goal instead of the goal: the point
                 this far (m) ahead along the A* path of the static map (humans ignored),
                 observation key ``subgoal`` (:class:`~heightnav.policies.astar.
@@ -86,6 +95,10 @@ class HeightNet(RecurrentActorCritic):
         self.hh_attention = hh_attention
         self.rh_attention = rh_attention
         self.egocentric = egocentric
+        if sum_padding and rh_attention:
+            raise ValueError("sum_padding: only without RH attention (rh_attention=False), "
+                             "where the humans are summed")
+        self.sum_padding = bool(sum_padding)
         if subgoal_lookahead < 0:
             raise ValueError(f"subgoal_lookahead={subgoal_lookahead}: must be >= 0")
         self.subgoal_lookahead = float(subgoal_lookahead)
@@ -121,6 +134,8 @@ class HeightNet(RecurrentActorCritic):
             robot, humans = robot_frame(robot, humans)
         dtype = self.param_dtype
         robot, humans = robot.to(dtype), humans.to(dtype)
+        if self.sum_padding:
+            humans = humans.masked_fill(~mask[..., None], PADDING_VALUE)
         robot_emb = self.robot_embed(robot)
         v_r = self.robot_out(robot_emb)
 
@@ -134,6 +149,8 @@ class HeightNet(RecurrentActorCritic):
             v_h, w_rh = robot_human_attention(self.rh_key(robot_emb), h, self.rh_query,
                                               self.rh_value, mask)
             attn["rh"] = w_rh.detach()
+        elif self.sum_padding:
+            v_h = h.sum(1)
         else:
             v_h = masked_sum(h, mask)
         v_rh = self.rh_out(v_h)
