@@ -277,3 +277,10 @@ def test_evaluation_runs_on_one_torch_thread_and_restores_the_setting(monkeypatc
         assert torch.get_num_threads() == 3
     finally:
         torch.set_num_threads(before)
+
+
+def test_a_shipped_models_run_folder_is_labelled_by_the_model(tmp_path):
+    from heightnav.eval.plots import run_label
+
+    assert run_label(tmp_path / "models" / "homogat" / "run") == "homogat"
+    assert run_label(tmp_path / "runs" / "table2" / "homogat-seed0") == "homogat-seed0"

@@ -80,12 +80,19 @@ def plot_learning_curve(run_csv: str | Path, out: str | Path,
     return save_figure(fig, out)
 
 
+def run_label(folder: Path) -> str:
+    """A run's name in a figure: its folder's, or for a shipped model's ``models/NAME/run``
+    the model's (every shipped run folder is called ``run``)."""
+    folder = Path(folder).resolve()
+    return folder.parent.name if folder.name == "run" else folder.name
+
+
 def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
                          labels: list[str] | None = None) -> Path:
     """Several runs in one figure (e.g. every method of a sweep): the success rate and
     the mean episode reward of recent training episodes against env steps. One colour
     per network and size (from each run's ``config.yaml``), one line style per seed; a run's
-    label is ``labels[i]`` or its folder name."""
+    label is ``labels[i]`` or :func:`run_label`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -114,7 +121,7 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
         sizes = sorted((data.get("policy_kwargs") or {}).items())
         network = f"{data.get('policy', folder.name)} {sizes}"
         color = colors.setdefault(network, palette[len(colors) % len(palette)])
-        label = labels[i] if labels else folder.name
+        label = labels[i] if labels else run_label(folder)
         style = dict(color=color, ls=styles[seed % len(styles)], lw=1.2, label=label)
         ax_s.plot(*_read_curve(csv_path, "timesteps", "success_rate"), **style)
         ax_r.plot(*_read_curve(csv_path, "timesteps", "ep_reward_mean"), **style)
