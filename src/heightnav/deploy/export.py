@@ -26,7 +26,7 @@ def height_arrays(net: Any, scenario: dict[str, Any] | None = None
                   ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """(actor weights, header) of a :class:`~heightnav.policies.height.HeightNet`: what
     the .npz holds and :class:`NumpyHeightPolicy` runs."""
-    from ..policies.height import HeightNet
+    from ..policies.height import PADDING_VALUE, HeightNet
 
     if not isinstance(net, HeightNet):
         raise TypeError(f"export supports HEIGHT networks (and ablations), not "
@@ -35,7 +35,7 @@ def height_arrays(net: Any, scenario: dict[str, Any] | None = None
     meta = {
         "format": EXPORT_FORMAT,
         "hh_attention": net.hh_attention, "rh_attention": net.rh_attention,
-        "sum_padding": net.sum_padding,
+        "sum_padding": net.sum_padding, "padding_value": PADDING_VALUE,
         "egocentric": net.egocentric, "point_cloud_scale": net.point_cloud_scale,
         "hh_heads": net.hh.heads if net.hh_attention else 0,
         "hh_out_proj": bool(net.hh_attention and "hh.out.weight" in sd),
@@ -172,8 +172,8 @@ class NumpyHeightPolicy:
             robot = robot.copy()
             robot[:, 2:4] = obs["subgoal"]
         robot, humans = self._features(robot, np.asarray(obs["humans"], np.float64))
-        if m.get("sum_padding"):  # policies.height.PADDING_VALUE in the empty slots
-            humans = np.where(mask[..., None], humans, 15.0)
+        if m.get("sum_padding"):  # the authors' dummy person in the empty slots
+            humans = np.where(mask[..., None], humans, m["padding_value"])
         robot_emb = _lin(robot, self.robot_embed, 1)
         v_r = _lin(robot_emb, self.robot_out, 1)
         h = _lin(humans, self.human_embed, 1)
