@@ -538,10 +538,8 @@ def pack_sweep(out: str | Path, dest: str | Path) -> list[str]:
             if (t.folder / name).exists():
                 shutil.copyfile(t.folder / name, tmp / name)
         records = t.folder / "eval.json"
-        if records.exists():  # mtime 0 in the header: the same records, the same bytes
-            with open(records, "rb") as src, open(tmp / "eval.json.gz", "wb") as raw, \
-                    gzip.GzipFile(fileobj=raw, mode="wb", mtime=0, filename="") as zipped:
-                shutil.copyfileobj(src, zipped)
+        if records.exists():  # as ship.py stores them: mtime 0, the same bytes each time
+            (tmp / "eval.json.gz").write_bytes(gzip.compress(records.read_bytes(), mtime=0))
         elif (t.folder / "eval.json.gz").exists():
             shutil.copyfile(t.folder / "eval.json.gz", tmp / "eval.json.gz")
         latest = t.folder / "checkpoints" / "latest.pt"
