@@ -260,7 +260,7 @@ def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path, monkeypatch
                        ppo={"num_minibatches": 2, "epochs": 1})
     Trainer(cfg, out, progress=False).train(max_updates=2)
     ckpt = load_checkpoint(out)
-    assert ckpt["runtime"] == {"bf16": True, "device": "cpu"}
+    assert ckpt["runtime"] == {"bf16": True, "device": "cpu", "precision_history": [[1, True]]}
     # stored as "auto" (as configs/height.yaml has it): resume takes the settled choice
     # without timing anything, whatever a timing would say today
     import torch as _torch
@@ -280,7 +280,25 @@ def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path, monkeypatch
     moved = Trainer(cfg, out, resume=True, progress=False)
     assert moved.bf16 is False
     moved.train(max_updates=1)
-    assert load_checkpoint(out)["runtime"] == {"bf16": False, "device": "cpu"}
+    runtime = load_checkpoint(out)["runtime"]
+    assert runtime["bf16"] is False and runtime["device"] == "cpu"
+    # the card tells which updates ran in which precision (the resumes that ran no
+    # update leave no span)
+    assert runtime["precision_history"] == [[1, True], [3, False]]
+    from heightnav.ship import precision_summary
+
+    assert precision_summary(runtime) == "bf16 on for updates 1-2, off from update 3"
+    # a run saved before the history was kept: what came before its resume is unknown
+    del runtime["precision_history"]
+    assert precision_summary(runtime) == "bf16 off when last saved"
+    old = load_checkpoint(out)
+    del old["runtime"]["precision_history"]
+    _torch.save(old, out / "checkpoints" / "latest.pt")
+    assert Trainer(cfg, out, resume=True, progress=False).precision_history == \
+        [[1, None], [4, False]]
+    assert precision_summary({"precision_history": [[1, None], [4, False]]}) == \
+        "bf16 not recorded for updates 1-3, off from update 4"
+    assert precision_summary({"precision_history": [[1, False]]}) == "bf16 off throughout"
 
 
 def test_a_helper_seen_dying_a_moment_after_its_sockets_close_is_still_reported(tmp_path):

@@ -108,6 +108,25 @@ def _fmt(value: Any, digits: int = 3) -> str:
     return "-" if math.isnan(number) else f"{number:.{digits}f}"
 
 
+def precision_summary(runtime: dict[str, Any]) -> str:
+    """The precision a run trained in, per span of updates (a resumed run can change it
+    on another machine): "bf16 off throughout", "bf16 on for updates 1-1806, off from
+    update 1807". A checkpoint without the history says what it was last saved in."""
+    history = runtime.get("precision_history")
+    word = {True: "on", False: "off", None: "not recorded"}
+    if not history:
+        return f"bf16 {word[bool(runtime.get('bf16'))]} when last saved"
+    if len(history) == 1 and history[0][1] is not None:
+        return f"bf16 {word[history[0][1]]} throughout"
+    spans = []
+    for k, (first, bf16) in enumerate(history):
+        if k + 1 < len(history):
+            spans.append(f"{word[bf16]} for updates {first}-{history[k + 1][0] - 1}")
+        else:
+            spans.append(f"{word[bf16]} from update {first}")
+    return "bf16 " + ", ".join(spans)
+
+
 def shown_path(path: Path) -> str:
     """A path as the card prints it: relative to the working folder when inside it."""
     try:
@@ -149,8 +168,8 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
         f"{ppo.get('num_minibatches')}, learning rate "
         f"{ppo.get('learning_rate')}{' annealed to 0' if ppo.get('anneal_lr') else ''}, "
         f"entropy {ppo.get('entropy_coef')}, clip {ppo.get('clip_coef')}; "
-        f"{workers} trainer process(es), bf16 "
-        f"{'on' if runtime.get('bf16') else 'off'} as run, device {runtime.get('device', 'cpu')}.",
+        f"{workers} trainer process(es), {precision_summary(runtime)}, device "
+        f"{runtime.get('device', 'cpu')}.",
         f"- Wall time: {wall:,.0f} s of training ({steps / wall:,.0f} env-steps/s on "
         "average, resumes included).",
         f"- At the end of training (the last logged window of episodes): success "

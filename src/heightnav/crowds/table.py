@@ -42,8 +42,18 @@ class ReplayTable(NamedTuple):
     names: tuple[str, ...]  # the recordings, in table order
 
 
-NO_REPLAY = ReplayTable(np.zeros((0, 0, 2)), np.zeros((0, 0, 2)), np.zeros((0, 0), np.bool_),
-                        np.zeros((0, 2), np.int64), np.zeros((0, 2)), np.zeros((0, 2)), ())
+def _read_only(table: ReplayTable) -> ReplayTable:
+    """Every table is read-only, the empty one too: numba types a read-only array apart
+    from a writable one, so a writable empty table would compile every kernel a second
+    time (~70 s on a loaded 2-core machine) for the scenarios without recorded people."""
+    for array in table[:6]:
+        array.setflags(write=False)
+    return table
+
+
+NO_REPLAY = _read_only(ReplayTable(
+    np.zeros((0, 0, 2)), np.zeros((0, 0, 2)), np.zeros((0, 0), np.bool_),
+    np.zeros((0, 2), np.int64), np.zeros((0, 2)), np.zeros((0, 2)), ()))
 
 
 def main_direction(recording: Recording) -> np.ndarray:
@@ -135,12 +145,9 @@ def _build(sources: tuple[tuple[str, float | None], ...], dt: float, playback_ra
             xy[r, slot] = pos
             vel[r, slot] = v
             present[r, slot] = True
-    table = ReplayTable(xy, vel, present, np.array(rows, np.int64).reshape(-1, 2),
-                        np.array(flows).reshape(-1, 2), np.array(centres).reshape(-1, 2),
-                        tuple(names))
-    for array in table[:6]:
-        array.setflags(write=False)
-    return table
+    return _read_only(ReplayTable(xy, vel, present, np.array(rows, np.int64).reshape(-1, 2),
+                                  np.array(flows).reshape(-1, 2),
+                                  np.array(centres).reshape(-1, 2), tuple(names)))
 
 
 def replay_table(scenes: list[str], files: dict[str, float], dt: float, playback_rate: float,

@@ -227,6 +227,7 @@ class Trainer:
                 ckpt.get("runtime", {}).get("device") == self.device.type:
             bf16 = self._resumed_bf16(bool(ckpt["runtime"]["bf16"]))
         self.bf16 = self._choose_bf16() if bf16 is None else bf16
+        self.precision_history = self._precision_history(ckpt)
         # a signal sets _signal_received at any moment; _stop_signal is the decision to
         # stop, taken by every rank at the same update from rank 0's gathered flag (a
         # rank that stopped on its own flag, read after the gather, would leave the
@@ -254,6 +255,21 @@ class Trainer:
             if cfg.num_envs % (w * cfg.ppo.num_minibatches) == 0:
                 return w
         return 1
+
+    def _precision_history(self, ckpt: dict[str, Any] | None) -> list[list[Any]]:
+        """Which precision ran which updates, as ``[first update, bf16]`` per change, for
+        the model card: a run resumed on another machine can change precision. A run
+        saved before this was recorded starts with ``[1, None]`` (not recorded)."""
+        runtime = (ckpt or {}).get("runtime", {})
+        history = [list(p) for p in runtime.get("precision_history", [])]
+        if ckpt is not None and not history:
+            history = [[1, None]]
+        first = self.update + 1
+        if history and history[-1][0] == first:
+            history.pop()  # a resume that ran no update before this one
+        if not history or history[-1][1] != self.bf16:
+            history.append([first, bool(self.bf16)])
+        return history
 
     def _resumed_bf16(self, saved: bool) -> bool:
         """The precision a resumed ``auto`` run keeps: the saved one (a re-timed choice
@@ -478,7 +494,8 @@ class Trainer:
             "recent": {"episodes": [_plain(r) for r in self.recent],
                        "terms": [[float(x) for x in t] for t in getattr(self, "_ep_terms", [])]},
             # what "auto" settled on: --resume keeps it (timing could decide otherwise)
-            "runtime": {"bf16": self.bf16, "device": self.device.type},
+            "runtime": {"bf16": self.bf16, "device": self.device.type,
+                        "precision_history": self.precision_history},
             "rng": {"torch": torch.get_rng_state(), "generator": workers[0]["generator"],
                     "device": self.device.type,
                     "worker_generators": [w["generator"] for w in workers]},
