@@ -146,7 +146,8 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
     params = sum(p.numel() for p in net.parameters())
     kwargs = cfg.get("policy_kwargs") or {}
     sizes = (", ".join(f"{k}={v}" for k, v in kwargs.items()) if kwargs
-             else "its defaults (the paper's sizes)")
+             else "its defaults (`heightnav.policies.make`; the network's docstring says "
+                  "where they differ from the authors' code)")
     ppo = cfg.get("ppo", {})
     steps = int(counters.get("global_step", 0))
     wall = float(counters.get("wall_time", float("nan")))

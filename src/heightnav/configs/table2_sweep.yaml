@@ -17,7 +17,8 @@ grid:
   set:
     total_steps: [20000000]
     # height.yaml's network sizes are HEIGHT's keywords: every method here uses its own
-    # defaults (the paper's sizes)
+    # defaults (the authors' sizes where their code has the network; each class's
+    # docstring says where it differs)
     policy_kwargs: [{}]
 eval:
   scenarios: all

@@ -53,6 +53,16 @@ def _points_in_robot_frame(robot: Tensor, points: Tensor, absolute: bool) -> Ten
 
 
 class HomoGAT(RecurrentActorCritic):
+    """HomoGAT (the authors' ``homo_transformer_obs``): the robot, the point-cloud CNN's
+    embedding and each detected human are tokens of one graph, with one multi-head
+    attention over all of them (the point-cloud CNN is the authors').
+
+    Where it differs from their network (``homo_transformer_obs.py``): tokens are embedded
+    straight to 128 (theirs to 64, then 64 -> 128 inside the attention), and the GRU reads
+    the robot's row of the attention, merged to ``hidden_size``; theirs sums every row
+    (the empty human slots' rows included) after a 128 -> 64 layer.
+    """
+
     obs_keys = ("robot", "point_cloud", "humans", "human_mask")
 
     def __init__(self, scenario: str | ScenarioConfig = "train", token_size: int = 128,
@@ -292,6 +302,17 @@ class DSRNN(RecurrentActorCritic):
 
 
 class AStarCNN(RecurrentActorCritic):
+    """A*+CNN (Perez-D'Arpino et al., the authors' ``lidar_gru``): a 1D CNN over the
+    lidar (people included) and an MLP over the robot state with the next A* waypoints,
+    into the GRU core.
+
+    The CNN is the authors' (16/32/32/32 channels, kernels 10/5/5/5, stride 2). Where the
+    sizes differ from their ``LIDAR_CNN_GRU_RL`` (``raw_sensor_models.py``): the CNN's
+    output is embedded to 64 numbers (theirs 128), the state by two layers of 64 (theirs
+    one), and the 128 concatenated numbers go to the GRU's input projection directly
+    (theirs through a 192 -> 128 layer first).
+    """
+
     obs_keys = ("robot", "lidar", "waypoints")
     sensor_overrides = {"sensors.lidar_with_humans": True}
     num_waypoints = 6
@@ -316,6 +337,11 @@ class AStarCNN(RecurrentActorCritic):
 
 
 class DRLVO(RecurrentActorCritic):
+    """DRL-VO (Xie and Dames): a 2D CNN over the people's occupancy grid, the point-cloud
+    CNN over the lidar and an MLP over the robot state with its pure-pursuit sub-goal,
+    into the GRU core. The authors' HEIGHT code has no DRL-VO network, so its sizes are
+    ours: three 3x3 stride-2 convolutions (16/32/32) and 64 numbers per input."""
+
     obs_keys = ("robot", "lidar", "human_grid", "subgoal")
     sensor_overrides = {"sensors.lidar_with_humans": True, "sensors.occupancy_grid": True}
 
