@@ -206,7 +206,9 @@ def test_ctrl_c_stops_every_trial_with_a_checkpoint(tmp_path):
     for p in progress:
         rows = list(csv.DictReader(open(p)))
         assert load_checkpoint(p.parent)["counters"]["update"] == int(rows[-1]["update"])
-        assert json.loads((p.parent / "sweep_trial.json").read_text())["state"] == "stopped"
+        stored = json.loads((p.parent / "sweep_trial.json").read_text())
+        # a stop asked for uses up none of the trial's retries
+        assert stored["state"] == "stopped" and stored["attempts"] == 0, stored
     assert "stopped" in status(out)
     # a stopped trial is not shipped: it would be a half-trained model under a real name
     refused = subprocess.run([sys.executable, "-m", "heightnav.cli", "sweep", str(out),

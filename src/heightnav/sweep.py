@@ -388,7 +388,9 @@ def _drive(spec: dict[str, Any], todo: list[Trial], out: Path, runner) -> int:
                     t.save_state(state="finished", error=None)
                     print(f"  {t.name}: finished", flush=True)
                 elif stop or code in (128 + signal.SIGINT, 128 + signal.SIGTERM):
-                    t.save_state(state="stopped")
+                    # a stop asked for is not a crash: it leaves the trial its retries
+                    # (else every session's resume would use one up)
+                    t.save_state(state="stopped", attempts=t.state["attempts"] - 1)
                 elif t.state["attempts"] > spec["retries"]:
                     why = _last_lines(t.folder / "train.log")
                     t.save_state(state="failed", error=f"exit {code}: {why}")
