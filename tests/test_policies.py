@@ -388,3 +388,27 @@ def test_sum_padding_sums_the_authors_dummy_person_in_every_empty_slot():
                                   masked.encode(obs)[:, rh_part])
     with pytest.raises(ValueError, match="sum_padding"):
         make("height", scenario="train", sum_padding=True)  # RH attention has a mask
+
+
+def test_a_network_trained_in_one_setting_drives_every_other():
+    # DS-RNN keeps a recurrent state per person and obstacle slot; the settings allow
+    # different numbers of both (more_crowded 16 people, train 11), so the same weights
+    # must drive each, as a 500-episode test run of a `train` model does.
+    from heightnav.eval.runner import run_episodes
+
+    torch.manual_seed(0)
+    for name in ("dsrnn", "height", "homogat"):
+        net = make(name, scenario="train")
+        weights = {k: v.clone() for k, v in net.state_dict().items()}
+        for setting in ("more_crowded", "less_crowded", "more_constrained", "train"):
+            records = run_episodes(net, setting, [1, 2], num_envs=2,
+                                   overrides={"world.max_steps": 5, **sensor_overrides(name)},
+                                   shortest_paths=False)
+            assert len(records) == 2 and all(r["steps"] == 5 or r["outcome"] != "timeout"
+                                             for r in records)
+            if name == "dsrnn":
+                assert net.num_humans == {"more_crowded": 16}.get(setting, net.num_humans)
+        for k, v in net.state_dict().items():  # driving never changes the weights
+            torch.testing.assert_close(v, weights[k])
+        if name == "dsrnn":  # back to train's slots at the end
+            assert net.hidden_size == make("dsrnn", scenario="train").hidden_size

@@ -73,6 +73,8 @@ def run_episodes(
 
     env = BatchedNavEnv(scenario, num_envs, overrides=overrides, autoreset=False)
     if hasattr(policy, "obs_keys") and isinstance(policy, torch.nn.Module):
+        if hasattr(policy, "fit_scenario"):  # per-slot recurrent states (DS-RNN)
+            policy.fit_scenario(env.cfg)
         drive = NetworkDriver(policy, num_envs, deterministic, bf16)
         env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
     else:

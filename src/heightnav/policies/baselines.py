@@ -221,6 +221,15 @@ class DSRNN(RecurrentActorCritic):
         self._build_heads(node_rnn_size)
         self.hidden_size = self.node_rnn_size + self.edge_rnn_size * (1 + self.num_spatial)
 
+    def fit_scenario(self, scenario: ScenarioConfig) -> None:
+        """Size the per-slot states for the scenario driven (the weights do not depend on
+        the slot count: one shared edge GRU), as the authors' network sizes them from the
+        test env; call before ``initial_state``."""
+        self.num_humans = scenario.max_humans
+        self.num_obstacles = scenario.max_obstacles
+        self.num_spatial = self.num_humans + self.num_obstacles
+        self.hidden_size = self.node_rnn_size + self.edge_rnn_size * (1 + self.num_spatial)
+
     def _inputs(self, obs: dict[str, Tensor]) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """(N, ...) observations -> robot node (N, 9), temporal edge (N, 2), spatial
         edges (N, S, 8) and their mask (N, S)."""
