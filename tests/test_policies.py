@@ -412,3 +412,13 @@ def test_a_network_trained_in_one_setting_drives_every_other():
             torch.testing.assert_close(v, weights[k])
         if name == "dsrnn":  # back to train's slots at the end
             assert net.hidden_size == make("dsrnn", scenario="train").hidden_size
+
+
+def test_a_recorded_episode_of_dsrnn_runs_in_a_setting_with_more_people():
+    from heightnav.viz.recording import play_episode
+
+    net = make("dsrnn", scenario="train")
+    env = BatchedNavEnv("more_crowded", 1, overrides={"world.max_steps": 4,
+                                                      **sensor_overrides("dsrnn")})
+    play_episode(env, net, seed=3)
+    assert net.num_humans == 16

@@ -24,7 +24,9 @@ class NetworkDriver:
     """Adapts a recurrent network to ``driver(obs, episode_start) -> actions``."""
 
     def __init__(self, net: Any, num_envs: int, deterministic: bool = True,
-                 bf16: bool = False) -> None:
+                 bf16: bool = False, scenario: ScenarioConfig | None = None) -> None:
+        if scenario is not None and hasattr(net, "fit_scenario"):
+            net.fit_scenario(scenario)  # per-slot recurrent states (DS-RNN) for this world
         self.net = net.eval()
         # the network's device (a GPU-trained one evaluates where it lives)
         self.device = next(net.parameters()).device
@@ -73,9 +75,7 @@ def run_episodes(
 
     env = BatchedNavEnv(scenario, num_envs, overrides=overrides, autoreset=False)
     if hasattr(policy, "obs_keys") and isinstance(policy, torch.nn.Module):
-        if hasattr(policy, "fit_scenario"):  # per-slot recurrent states (DS-RNN)
-            policy.fit_scenario(env.cfg)
-        drive = NetworkDriver(policy, num_envs, deterministic, bf16)
+        drive = NetworkDriver(policy, num_envs, deterministic, bf16, scenario=env.cfg)
         env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
     else:
         if hasattr(policy, "bind"):

@@ -73,7 +73,7 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
         from ..eval.runner import NetworkDriver
         from ..policies.astar import PlannerObservations
 
-        driver = NetworkDriver(policy, 1, deterministic=True)
+        driver = NetworkDriver(policy, 1, deterministic=True, scenario=env.cfg)
         env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
     elif hasattr(policy, "bind"):
         policy.bind(env)
