@@ -404,8 +404,7 @@ def test_a_network_trained_in_one_setting_drives_every_other():
             records = run_episodes(net, setting, [1, 2], num_envs=2,
                                    overrides={"world.max_steps": 5, **sensor_overrides(name)},
                                    shortest_paths=False)
-            assert len(records) == 2 and all(r["steps"] == 5 or r["outcome"] != "timeout"
-                                             for r in records)
+            assert len(records) == 2 and all(1 <= r["steps"] <= 5 for r in records)
             if name == "dsrnn":
                 assert net.num_humans == {"more_crowded": 16}.get(setting, net.num_humans)
         for k, v in net.state_dict().items():  # driving never changes the weights
