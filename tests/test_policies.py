@@ -390,11 +390,14 @@ def test_sum_padding_sums_the_authors_dummy_person_in_every_empty_slot():
         make("height", scenario="train", sum_padding=True)  # RH attention has a mask
 
 
-def test_a_network_trained_in_one_setting_drives_every_other():
+def test_a_network_built_for_one_setting_drives_every_other():
     # DS-RNN keeps a recurrent state per person and obstacle slot; the settings allow
     # different numbers of both (more_crowded 16 people, train 11), so the same weights
     # must drive each, as a 500-episode test run of a `train` model does.
     from heightnav.eval.runner import run_episodes
+
+    people = {"more_crowded": 16, "train": 11}
+    assert make("dsrnn", scenario="less_crowded").num_humans < people["train"]
 
     torch.manual_seed(0)
     for name in ("dsrnn", "height", "homogat"):
@@ -405,8 +408,8 @@ def test_a_network_trained_in_one_setting_drives_every_other():
                                    overrides={"world.max_steps": 5, **sensor_overrides(name)},
                                    shortest_paths=False)
             assert len(records) == 2 and all(1 <= r["steps"] <= 5 for r in records)
-            if name == "dsrnn":
-                assert net.num_humans == {"more_crowded": 16}.get(setting, net.num_humans)
+            if name == "dsrnn" and setting in people:
+                assert net.num_humans == people[setting]
         for k, v in net.state_dict().items():  # driving never changes the weights
             torch.testing.assert_close(v, weights[k])
         if name == "dsrnn":  # back to train's slots at the end
@@ -421,3 +424,6 @@ def test_a_recorded_episode_of_dsrnn_runs_in_a_setting_with_more_people():
                                                       **sensor_overrides("dsrnn")})
     play_episode(env, net, seed=3)
     assert net.num_humans == 16
+    with pytest.raises(ValueError, match="fit_scenario"):  # a caller that skips the fit
+        net.act(policy_inputs(make("dsrnn", scenario="train"), "train", 2),
+                net.initial_state(2), torch.ones(2, dtype=torch.bool))

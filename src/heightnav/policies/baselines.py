@@ -162,18 +162,6 @@ class DSRNNCircles(RecurrentActorCritic):
         return torch.cat([self.rh_out(v), self.robot_out(robot_emb)], dim=-1)
 
 
-def _fit_slots(x: Tensor, slots: int, what: str) -> Tensor:
-    """(N, S, ...) -> (N, slots, ...), padded with zeros (False for masks) at the end."""
-    have = x.shape[1]
-    if have > slots:
-        raise ValueError(f"the observation has {have} {what} slots and the network "
-                         f"{slots}: it was built for a scenario allowing fewer")
-    if have == slots:
-        return x
-    pad = x.new_zeros((x.shape[0], slots - have, *x.shape[2:]))
-    return torch.cat([x, pad], dim=1)
-
-
 class DSRNN(RecurrentActorCritic):
     """DS-RNN as the authors trained it for the paper's Table II (their
     ``dsrnn_obs_vertex``; Liu et al., ICRA 2021), a structural RNN:
@@ -234,23 +222,22 @@ class DSRNN(RecurrentActorCritic):
         """(N, ...) observations -> robot node (N, 9), temporal edge (N, 2), spatial
         edges (N, S, 8) and their mask (N, S)."""
         robot_raw = obs["robot"].float()
-        # One GRU state per slot fixes the slot counts to the training scenario's; another
-        # setting (fewer people allowed, say) is padded with masked slots to them.
-        human_in = _fit_slots(obs["humans"].float(), self.num_humans, "humans")
-        human_mask = _fit_slots(obs["human_mask"].bool(), self.num_humans, "humans")
-        vertices = _fit_slots(obs["obstacle_vertices"].float(), self.num_obstacles, "obstacles")
-        vertex_mask = _fit_slots(obs["obstacle_vertex_mask"].bool(), self.num_obstacles,
-                                 "obstacles")
-        feats, humans = robot_frame(robot_raw, human_in)
+        slots = (obs["humans"].shape[1], obs["obstacle_vertices"].shape[1])
+        if slots != (self.num_humans, self.num_obstacles):
+            raise ValueError(f"the observation has {slots[0]} person and {slots[1]} obstacle "
+                             f"slots, the network's states {self.num_humans} and "
+                             f"{self.num_obstacles}: call fit_scenario with the scenario "
+                             "driven (NetworkDriver does)")
+        feats, humans = robot_frame(robot_raw, obs["humans"].float())
         n = robot_raw.shape[0]
-        corners = vertices.view(n, self.num_obstacles * 4, 2)
+        corners = obs["obstacle_vertices"].float().view(n, self.num_obstacles * 4, 2)
         corners = _points_in_robot_frame(robot_raw, corners, absolute=False)
         dt = self.param_dtype
         robot_node = torch.cat([feats, robot_raw[:, :2]], dim=-1).to(dt)
         temporal = feats[:, 3:5].to(dt)  # v, w
         spatial = torch.cat([self.human_to_edge(humans.to(dt)),
                              corners.reshape(n, self.num_obstacles, 8).to(dt)], dim=1)
-        mask = torch.cat([human_mask, vertex_mask], dim=1)
+        mask = torch.cat([obs["human_mask"].bool(), obs["obstacle_vertex_mask"].bool()], dim=1)
         return robot_node, temporal, spatial, mask
 
     def _split(self, state: Tensor) -> tuple[Tensor, Tensor, Tensor]:
