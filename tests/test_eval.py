@@ -202,6 +202,53 @@ def test_paired_report_and_seed_spread_on_a_constructed_example(tmp_path):
     assert main(["report", *map(str, paths), "--paired-against", "nobody"]) == 2
 
 
+def test_the_across_seeds_comparison_pairs_episodes_and_carries_the_seed_spread(tmp_path):
+    import numpy as np
+
+    from heightnav.eval.report import bootstrap_difference, report
+
+    alternating = np.arange(200) % 2 == 0  # success on every other episode: 0.5
+    # paired: two methods with the same outcome on every episode differ by exactly 0 in
+    # every replicate (an unpaired bootstrap would give an interval around 0 instead)
+    assert bootstrap_difference(alternating[None], alternating[None]) == (0.0, 0.0, 0.0)
+    assert bootstrap_difference(np.ones((2, 200), bool), np.zeros((1, 200), bool)) == \
+        (1.0, 1.0, 1.0)
+    # the same mean (0.5 against 0.5) from two consistent seeds: episode noise only, the
+    # interval is narrow ...
+    steady = np.stack([alternating, ~alternating])
+    point, low, high = bootstrap_difference(steady, alternating[None])
+    assert point == 0.0 and -0.15 < low < 0 < high < 0.15
+    # ... from one seed that always succeeds and one that never does: resampling the
+    # seeds gives 0, 0.5 or 1 (1/4, 1/2, 1/4), so the interval spans about -0.5 to +0.5
+    split = np.stack([np.ones(200, bool), np.zeros(200, bool)])
+    point, low, high = bootstrap_difference(split, alternating[None])
+    assert point == 0.0 and low < -0.4 and high > 0.4
+    with pytest.raises(ValueError, match="same, non-empty episode set"):
+        bootstrap_difference(split, alternating[None, :100])
+
+    def write(name, scenarios):
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps({"name": name, "scenarios": {
+            scen: {"episodes": len(succ), "success_rate": float(np.mean(succ)),
+                   "records": [{"seed": 100 + i, "success": bool(v)}
+                               for i, v in enumerate(succ)]}
+            for scen, succ in scenarios.items()}}))
+        return path
+
+    ones, zeros = [True] * 50, [False] * 50
+    paths = [write("height-seed0", {"train": ones, "more_crowded": ones}),
+             write("height-seed1", {"train": ones, "more_crowded": zeros}),
+             write("dsrnn-seed0", {"train": zeros, "more_crowded": zeros})]
+    md = report(paths, paired_against="height-seed0")
+    assert "Across seeds (height's seeds vs each method's)" in md
+    assert "| train | dsrnn | 2 vs 1 | 50 | 1.000 | 0.000 | +1.000 (+1.000 to +1.000) * |" in md
+    # more crowded: one HEIGHT seed at 1, one at 0; pooled: 100 episodes at 0.75 vs 0
+    assert "| more_crowded | dsrnn | 2 vs 1 | 50 | 0.500 | 0.000 | +0.500 (+0.000 to" in md
+    assert "| all settings | dsrnn | 2 vs 1 | 100 | 0.750 | 0.000 | +0.750" in md
+    # one seed of the reference method: the per-run McNemar table only
+    assert "Across seeds" not in report(paths[1:], paired_against="height-seed1")
+
+
 def test_scenario_lists_and_groups_name_shipped_scenarios():
     from heightnav.config import scenario_names
     from heightnav.eval.evaluate import scenario_list

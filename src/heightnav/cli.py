@@ -478,7 +478,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", default=None, help="folder for table.md/.csv/.tex and rates.png")
     rp.add_argument("--paired-against", default=None, metavar="NAME",
                     help="exact McNemar test of NAME's success against every other "
-                         "method on the same episodes")
+                         "run on the same episodes; if NAME is <method>-seed<k> and more "
+                         "seeds of <method> are given, also <method>'s mean over its "
+                         "seeds vs each other method's, with a bootstrap interval")
     rp.add_argument("--matrix", default=None, metavar="COLUMN",
                     help="methods x scenarios of one column (success_rate, collision_rate, "
                          "...) with 95%% intervals, written as COLUMN.md under --out")

@@ -8,9 +8,12 @@ import gzip
 import io
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .evaluate import TABLE_SCENARIOS
 from .plots import save_figure
@@ -233,20 +236,24 @@ def paired_table(results: list[dict[str, Any]], against: str, alpha: float = 0.0
         f"(family-wise error {alpha}).\n"
 
 
+def method_of(name: str) -> str | None:
+    """``<method>-seed<k>`` (as sweeps name their runs) -> ``<method>``; None for a name
+    without a seed (a planner, a one-off run)."""
+    m = re.fullmatch(r"(.+)-seed\d+(.*)", name)
+    return m.group(1) + m.group(2) if m else None
+
+
 def seed_table(results: list[dict[str, Any]]) -> str:
     """Methods run with several seeds (names ``<method>-seed<k>``, as sweeps name them):
     mean and sample standard deviation of the success rate across the seeds."""
-    import re
-
     groups: dict[tuple[str, str], list[float]] = {}
     for r in results:
-        m = re.fullmatch(r"(.+)-seed\d+(.*)", r["name"])
-        if not m:
+        method = method_of(r["name"])
+        if method is None:
             continue
         for scen, metrics in r["scenarios"].items():
             if _finite(metrics.get("success_rate")):
-                groups.setdefault((m.group(1) + m.group(2), scen), []).append(
-                    metrics["success_rate"])
+                groups.setdefault((method, scen), []).append(metrics["success_rate"])
     groups = {key: vals for key, vals in groups.items() if len(vals) > 1}
     if not groups:
         return ""
@@ -258,6 +265,82 @@ def seed_table(results: list[dict[str, Any]]) -> str:
         sd_text = f"{sd:.3f}" if _finite(sd) else "-"
         lines.append(f"| {scen} | {method} | {len(vals)} | {mean:.3f} | {sd_text} |")
     return "\n".join(lines) + "\n"
+
+
+def _shared_successes(first: list[dict[str, Any]], second: list[dict[str, Any]],
+                      scenarios: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Success of each run of ``first`` and of ``second`` (seeds x episodes) on the
+    episodes (scenario, seed) that every one of those runs has records of."""
+    by_run = [{(scen, int(rec["seed"])): bool(rec["success"])
+               for scen in scenarios
+               for rec in r["scenarios"].get(scen, {}).get("records", [])}
+              for r in first + second]
+    shared = sorted(set.intersection(*(set(v) for v in by_run)))
+    table = np.array([[run[e] for e in shared] for run in by_run], dtype=bool)
+    table = table.reshape(len(by_run), len(shared))
+    return table[:len(first)], table[len(first):]
+
+
+def bootstrap_difference(first: np.ndarray, second: np.ndarray, reps: int = 4000,
+                         seed: int = 0) -> tuple[float, float, float]:
+    """Mean success of method 1 minus method 2 over their seeds, with a 95% interval
+    from a paired two-level bootstrap. ``first`` (seeds_1 x episodes) and ``second``
+    (seeds_2 x episodes) are successes on the same episodes. Each replicate draws the
+    episodes with replacement (shared: the pairing) and each method's seeds with
+    replacement, so the interval holds the training-seed spread as well as the
+    episode noise; with one seed a method contributes no seed spread (say so)."""
+    rng = np.random.default_rng(seed)
+    episodes = first.shape[1]
+    if second.shape[1] != episodes or episodes == 0:
+        raise ValueError("bootstrap_difference: both need successes on the same, "
+                         "non-empty episode set")
+    counts = rng.multinomial(episodes, np.full(episodes, 1.0 / episodes), size=reps)
+    # each seed's success rate on each replicate's episode draw: (seeds, reps)
+    rate_1 = first.astype(np.float64) @ counts.T / episodes
+    rate_2 = second.astype(np.float64) @ counts.T / episodes
+    pick_1 = rng.integers(0, first.shape[0], size=(first.shape[0], reps))
+    pick_2 = rng.integers(0, second.shape[0], size=(second.shape[0], reps))
+    diff = np.take_along_axis(rate_1, pick_1, 0).mean(0) \
+        - np.take_along_axis(rate_2, pick_2, 0).mean(0)
+    point = float(first.mean() - second.mean())
+    low, high = np.quantile(diff, [0.025, 0.975])
+    return point, float(low), float(high)
+
+
+def method_comparison(results: list[dict[str, Any]], against: str) -> str:
+    """Method ``against`` (all its seeds) vs every other method (all of theirs), per
+    setting and pooled over the settings: difference of the mean success across seeds on
+    the episodes every run shares, with the two-level bootstrap's 95% interval. Runs
+    without a ``-seed<k>`` name count as one-seed methods."""
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in results:
+        groups.setdefault(method_of(r["name"]) or r["name"], []).append(r)
+    if against not in groups:
+        raise ValueError(f"no method {against!r} among the results "
+                         f"({', '.join(groups)})")
+    scenarios = [s for s in TABLE_SCENARIOS if any(s in r["scenarios"] for r in results)]
+    scenarios += sorted({s for r in results for s in r["scenarios"]} - set(scenarios))
+    lines = [f"| Scenario | {against} vs | seeds | episodes | {against} | other | "
+             "difference (95% interval) |", "|---|---|---|---|---|---|---|"]
+    count = 0
+    for scen in [*scenarios, "all settings"]:
+        scope = scenarios if scen == "all settings" else [scen]
+        for method, runs in groups.items():
+            if method == against:
+                continue
+            mine, theirs = _shared_successes(groups[against], runs, scope)
+            if mine.shape[1] == 0:
+                continue
+            point, low, high = bootstrap_difference(mine, theirs)
+            mark = " *" if low > 0 or high < 0 else ""
+            lines.append(f"| {scen} | {method_label(method)} | {len(groups[against])} vs "
+                         f"{len(runs)} | {mine.shape[1]} | {mine.mean():.3f} | "
+                         f"{theirs.mean():.3f} | {point:+.3f} ({low:+.3f} to "
+                         f"{high:+.3f}){mark} |")
+            count += 1
+    return "\n".join(lines) + "\n\n\\* the interval excludes 0. Each interval is 95% " \
+        f"on its own (no correction over the table's {count}); a method with one seed " \
+        "contributes no training-seed spread to it.\n"
 
 
 def matrix_table(results: list[dict[str, Any]], col: str = "success_rate") -> str:
@@ -309,6 +392,10 @@ def report(paths: list[str | Path], out_dir: str | Path | None = None,
     if paired_against:
         md += "\nPaired comparison (same test episodes):\n\n" + \
             paired_table(results, paired_against)
+        method = method_of(paired_against)
+        if method is not None and sum(method_of(r["name"]) == method for r in results) > 1:
+            md += f"\nAcross seeds ({method}'s seeds vs each method's):\n\n" + \
+                method_comparison(results, method)
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
