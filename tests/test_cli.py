@@ -67,11 +67,18 @@ def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_acci
 
 
 def test_every_shipped_model_loads_and_drives_a_seeded_episode_on_its_scenario():
+    from pathlib import Path
+
     from heightnav.policies.spec import resolve
     from heightnav.rl.checkpoint import load_checkpoint, shipped_names
     from heightnav.viz.recording import play_episode
 
-    for name in shipped_names():
+    # the package's named models and the repo's extra seeds of Table II's methods
+    # (models/<name>_seed<k>/<name>_seed<k>.pt, driven by path)
+    repo_models = Path(__file__).resolve().parents[1] / "models"
+    seeds = sorted(str(p) for p in repo_models.glob("*_seed[0-9]*/*_seed[0-9]*.pt"))
+    assert all(Path(s).stem == Path(s).parent.name for s in seeds), seeds
+    for name in [*shipped_names(), *seeds]:
         scenario = load_checkpoint(name)["scenario"]["name"]
         r = resolve(name, scenario)
         paths = []
