@@ -70,10 +70,15 @@ def method_label(name: str) -> str:
     return METHOD_LABELS.get(name, name)
 
 
+def _scenario_order(results: list[dict[str, Any]]) -> list[str]:
+    """The results' scenarios: Table II's in the paper's order, then the rest sorted."""
+    scenarios = [s for s in TABLE_SCENARIOS if any(s in r["scenarios"] for r in results)]
+    return scenarios + sorted({s for r in results for s in r["scenarios"]} - set(scenarios))
+
+
 def table_rows(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (scenario, method) with the table's columns and bold flags."""
-    scenarios = [s for s in TABLE_SCENARIOS if any(s in r["scenarios"] for r in results)]
-    scenarios += sorted({s for r in results for s in r["scenarios"]} - set(scenarios))
+    scenarios = _scenario_order(results)
     rows = []
     for scen in scenarios:
         group = [(r["name"], r["scenarios"][scen]) for r in results if scen in r["scenarios"]]
@@ -288,7 +293,7 @@ def bootstrap_difference(first: np.ndarray, second: np.ndarray, reps: int = 4000
     (seeds_2 x episodes) are successes on the same episodes. Each replicate draws the
     episodes with replacement (shared: the pairing) and each method's seeds with
     replacement, so the interval holds the training-seed spread as well as the
-    episode noise; with one seed a method contributes no seed spread (say so)."""
+    episode noise; a method with one seed contributes no seed spread."""
     rng = np.random.default_rng(seed)
     episodes = first.shape[1]
     if second.shape[1] != episodes or episodes == 0:
@@ -318,8 +323,7 @@ def method_comparison(results: list[dict[str, Any]], against: str) -> str:
     if against not in groups:
         raise ValueError(f"no method {against!r} among the results "
                          f"({', '.join(groups)})")
-    scenarios = [s for s in TABLE_SCENARIOS if any(s in r["scenarios"] for r in results)]
-    scenarios += sorted({s for r in results for s in r["scenarios"]} - set(scenarios))
+    scenarios = _scenario_order(results)
     lines = [f"| Scenario | {against} vs | seeds | episodes | {against} | other | "
              "difference (95% interval) |", "|---|---|---|---|---|---|---|"]
     count = 0
