@@ -192,9 +192,6 @@ class DSRNN(RecurrentActorCritic):
                  node_embed_size: int = 64, attention_size: int = 128,
                  head_sizes: tuple[int, ...] = (256, 256)) -> None:
         super().__init__(scenario, node_rnn_size, head_sizes)
-        self.num_humans = self.cfg.max_humans
-        self.num_obstacles = self.cfg.max_obstacles
-        self.num_spatial = self.num_humans + self.num_obstacles
         self.node_rnn_size, self.edge_rnn_size = int(node_rnn_size), int(edge_rnn_size)
         self.human_to_edge = init_linear(nn.Linear(4, 8))  # to the obstacles' 8 numbers
         self.spatial_embed = mlp([8, edge_embed_size])
@@ -207,7 +204,7 @@ class DSRNN(RecurrentActorCritic):
         self.edges_embed = mlp([2 * edge_rnn_size, node_embed_size])
         self.node_gru = MaskedGRU(2 * node_embed_size, node_rnn_size)
         self._build_heads(node_rnn_size)
-        self.hidden_size = self.node_rnn_size + self.edge_rnn_size * (1 + self.num_spatial)
+        self.fit_scenario(self.cfg)  # the slot counts and the state width
 
     def fit_scenario(self, scenario: ScenarioConfig) -> None:
         """Size the per-slot states for the scenario driven (the weights do not depend on
