@@ -331,3 +331,40 @@ def test_a_shipped_models_run_folder_is_labelled_by_the_model(tmp_path):
 
     assert run_label(tmp_path / "models" / "homogat" / "run") == "homogat"
     assert run_label(tmp_path / "runs" / "table2" / "homogat-seed0") == "homogat-seed0"
+
+
+def test_seed_mean_curves_interpolate_within_each_run_and_group_by_network(tmp_path,
+                                                                          monkeypatch):
+    from heightnav.eval import plots
+
+    # on the longest curve's steps, cut where the shortest ends: no extrapolation
+    steps, mean, low, high = plots.seed_mean_curve([([0, 10, 20], [0, 1, 2]),
+                                                    ([0, 15], [2, 2])])
+    assert steps == [0, 10] and mean == [1.0, 1.5] and low == [0, 1] and high == [2, 2]
+    with pytest.raises(ValueError, match="share no steps"):
+        plots.seed_mean_curve([([0, 1], [0, 0]), ([2, 3], [1, 1])])
+    with pytest.raises(ValueError, match="do not increase"):
+        plots.seed_mean_curve([([0, 2, 1], [0, 0, 0])])
+
+    def run(name, policy, seed, success):
+        folder = tmp_path / "models" / name / "run"
+        folder.mkdir(parents=True)
+        (folder / "config.yaml").write_text(f"policy: {policy}\nseed: {seed}\n")
+        rows = ["timesteps,success_rate,ep_reward_mean"]
+        rows += [f"{t},{s},{10 * s}" for t, s in zip((100, 200, 300), success, strict=True)]
+        (folder / "progress.csv").write_text("\n".join(rows) + "\n")
+        return folder
+
+    runs = [run("height_paper", "height", 0, (0.1, 0.3, 0.5)),
+            run("height_paper_seed1", "height", 1, (0.3, 0.5, 0.9)),
+            run("homogat", "homogat", 0, (0.2, 0.2, 0.2))]
+    shown = {}
+    monkeypatch.setattr(plots, "save_figure", lambda fig, out: shown.setdefault("fig", fig))
+    plots.plot_learning_curves(runs, tmp_path / "c.png", mean_over_seeds=True)
+    success_axis = shown["fig"].axes[0]
+    lines = {line.get_label(): list(line.get_ydata()) for line in success_axis.get_lines()}
+    assert lines == {"height_paper (2 seeds)": pytest.approx([0.2, 0.4, 0.7]),
+                     "homogat": pytest.approx([0.2, 0.2, 0.2])}
+    assert len(success_axis.collections) == 1  # one band: only HEIGHT has two seeds
+    # the CLI: the flag needs several runs
+    assert main(["plot-curve", str(runs[0]), "--mean-over-seeds"]) == 2

@@ -275,12 +275,16 @@ def _cmd_plot_curve(args: argparse.Namespace) -> int:
             print("heightnav plot-curve: --reference goes with one run", file=sys.stderr)
             return 2
         try:
-            out = plot_learning_curves(args.run, args.out)
-        except FileNotFoundError as err:
+            out = plot_learning_curves(args.run, args.out,
+                                       mean_over_seeds=args.mean_over_seeds)
+        except (FileNotFoundError, ValueError) as err:
             print(f"heightnav plot-curve: {err}", file=sys.stderr)
             return 2
         print(out)
         return 0
+    if args.mean_over_seeds:
+        print("heightnav plot-curve: --mean-over-seeds goes with several runs", file=sys.stderr)
+        return 2
     run = args.run[0]
     run_csv = run if run.endswith(".csv") else f"{run}/progress.csv"
     out = plot_learning_curve(run_csv, args.out, args.reference)
@@ -518,6 +522,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("run", nargs="+", help="run folder or its progress.csv; several: one "
                    "figure of their success and reward curves (e.g. runs/table2/*)")
     c.add_argument("--reference", default=None, help="reference curve CSV to draw alongside")
+    c.add_argument("--mean-over-seeds", action="store_true",
+                   help="several runs: one line per network and size, the mean of its "
+                   "seeds with a band from the lowest to the highest")
     c.add_argument("--out", default="learning_curve.png")
     c.set_defaults(func=_cmd_plot_curve)
 

@@ -87,12 +87,38 @@ def run_label(folder: Path) -> str:
     return folder.parent.name if folder.name == "run" else folder.name
 
 
+def seed_mean_curve(curves: list[tuple[list[float], list[float]]]
+                    ) -> tuple[list[float], list[float], list[float], list[float]]:
+    """Several seeds' curves of one method as (steps, mean, lowest, highest) on the steps
+    of the curve with the most points, cut where the shortest run ends: each curve is
+    linearly interpolated there, never extrapolated past its own last point."""
+    import numpy as np
+
+    curves = [(np.asarray(x, float), np.asarray(y, float)) for x, y in curves if len(x)]
+    if not curves:
+        raise ValueError("seed_mean_curve: no curve with a point")
+    if any((np.diff(x) <= 0).any() for x, _ in curves):  # np.interp would be silently wrong
+        raise ValueError("seed_mean_curve: a curve's steps do not increase")
+    start = max(float(x[0]) for x, _ in curves)
+    end = min(float(x[-1]) for x, _ in curves)
+    grid = max((x for x, _ in curves), key=len)
+    grid = grid[(grid >= start) & (grid <= end)]
+    if not len(grid):  # the runs do not overlap in steps
+        raise ValueError(f"seed_mean_curve: the curves share no steps ({start:g} > {end:g})")
+    values = np.stack([np.interp(grid, x, y) for x, y in curves])
+    return (grid.tolist(), values.mean(axis=0).tolist(), values.min(axis=0).tolist(),
+            values.max(axis=0).tolist())
+
+
 def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
-                         labels: list[str] | None = None) -> Path:
+                         labels: list[str] | None = None,
+                         mean_over_seeds: bool = False) -> Path:
     """Several runs in one figure (e.g. every method of a sweep): the success rate and
     the mean episode reward of recent training episodes against env steps. One colour
     per network and size (from each run's ``config.yaml``), one line style per seed; a run's
-    label is ``labels[i]`` or :func:`run_label`."""
+    label is ``labels[i]`` or :func:`run_label`. ``mean_over_seeds``: one line per network
+    and size instead, the mean of its seeds (:func:`seed_mean_curve`) with the band from
+    the lowest to the highest seed, labelled by its lowest seed's run and the seed count."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -103,10 +129,7 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
         raise ValueError("plot_learning_curves: no runs given")
     if labels is not None and len(labels) != len(run_dirs):
         raise ValueError(f"{len(labels)} labels for {len(run_dirs)} runs")
-    fig, (ax_s, ax_r) = plt.subplots(1, 2, figsize=(12, 4.5))
-    colors: dict[str, str] = {}
-    palette = plt.get_cmap("tab10").colors
-    styles = ("-", "--", ":", "-.")
+    runs = []  # (network, seed, label, progress.csv)
     for i, run in enumerate(run_dirs):
         run = Path(run)
         csv_path = run / "progress.csv" if run.is_dir() else run
@@ -116,15 +139,40 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
                                     "progress.csv)")
         config = folder / "config.yaml"
         data = (yaml.safe_load(config.read_text()) or {}) if config.exists() else {}
-        seed = int(data.get("seed", 0))
         # a network is its name and its size keywords (HEIGHT tuned and paper-size differ)
         sizes = sorted((data.get("policy_kwargs") or {}).items())
         network = f"{data.get('policy', folder.name)} {sizes}"
-        color = colors.setdefault(network, palette[len(colors) % len(palette)])
-        label = labels[i] if labels else run_label(folder)
-        style = dict(color=color, ls=styles[seed % len(styles)], lw=1.2, label=label)
-        ax_s.plot(*_read_curve(csv_path, "timesteps", "success_rate"), **style)
-        ax_r.plot(*_read_curve(csv_path, "timesteps", "ep_reward_mean"), **style)
+        runs.append((network, int(data.get("seed", 0)),
+                     labels[i] if labels else run_label(folder), csv_path))
+    fig, (ax_s, ax_r) = plt.subplots(1, 2, figsize=(12, 4.5))
+    colors: dict[str, str] = {}
+    palette = plt.get_cmap("tab10").colors
+    styles = ("-", "--", ":", "-.")
+    keys = ((ax_s, "success_rate"), (ax_r, "ep_reward_mean"))
+    if mean_over_seeds:
+        groups: dict[str, list] = {}
+        for run in runs:
+            groups.setdefault(run[0], []).append(run)
+        for network, members in groups.items():
+            members.sort(key=lambda r: r[1])
+            color = colors.setdefault(network, palette[len(colors) % len(palette)])
+            seeds = len({r[1] for r in members})
+            label = members[0][2] + (f" ({seeds} seeds)" if seeds > 1 else "")
+            for ax, key in keys:
+                x, mean, low, high = seed_mean_curve(
+                    [_read_curve(r[3], "timesteps", key) for r in members])
+                ax.plot(x, mean, color=color, lw=1.2, label=label)
+                if len(members) > 1:
+                    ax.fill_between(x, low, high, color=color, alpha=0.25, lw=0)
+        title = "Learning curves (one colour per network and size: the mean of its seeds, "\
+                "band from the lowest to the highest seed)"
+    else:
+        for network, seed, label, csv_path in runs:
+            color = colors.setdefault(network, palette[len(colors) % len(palette)])
+            style = dict(color=color, ls=styles[seed % len(styles)], lw=1.2, label=label)
+            for ax, key in keys:
+                ax.plot(*_read_curve(csv_path, "timesteps", key), **style)
+        title = "Learning curves (colour: network and size, line style: seed)"
     ax_s.set_ylim(0, 1)
     ax_s.set_ylabel("success rate (recent training episodes)")
     ax_r.set_ylabel("mean episode reward (recent training episodes)")
@@ -132,7 +180,7 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
         ax.set_xlabel("environment steps")
         ax.grid(alpha=0.3)
     ax_s.legend(fontsize=7, ncol=2, loc="lower right")
-    fig.suptitle("Learning curves (colour: network and size, line style: seed)", fontsize=9)
+    fig.suptitle(title, fontsize=9)
     return save_figure(fig, out)
 
 
