@@ -351,13 +351,15 @@ def test_seed_mean_curves_interpolate_within_each_run_and_group_by_network(tmp_p
         folder.mkdir(parents=True)
         (folder / "config.yaml").write_text(f"policy: {policy}\nseed: {seed}\n")
         rows = ["timesteps,success_rate,ep_reward_mean"]
-        rows += [f"{t},{s},{10 * s}" for t, s in zip((100, 200, 300), success, strict=True)]
+        rows += [f"{t},{s},{10 * float(s)}" for t, s in zip((100, 200, 300), success,
+                                                           strict=True)]
         (folder / "progress.csv").write_text("\n".join(rows) + "\n")
         return folder
 
     runs = [run("height_paper", "height", 0, (0.1, 0.3, 0.5)),
             run("height_paper_seed1", "height", 1, (0.3, 0.5, 0.9)),
-            run("homogat", "homogat", 0, (0.2, 0.2, 0.2))]
+            run("homogat", "homogat", 0, (0.2, 0.2, 0.2)),
+            run("dsrnn", "dsrnn", 0, ("nan", "nan", "nan"))]  # no finished episode yet
     shown = {}
     monkeypatch.setattr(plots, "save_figure", lambda fig, out: shown.setdefault("fig", fig))
     plots.plot_learning_curves(runs, tmp_path / "c.png", mean_over_seeds=True)
@@ -366,5 +368,6 @@ def test_seed_mean_curves_interpolate_within_each_run_and_group_by_network(tmp_p
     assert lines == {"height_paper (2 seeds)": pytest.approx([0.2, 0.4, 0.7]),
                      "homogat": pytest.approx([0.2, 0.2, 0.2])}
     assert len(success_axis.collections) == 1  # one band: only HEIGHT has two seeds
+    # a network with no point yet draws nothing (and does not stop the figure)
     # the CLI: the flag needs several runs
     assert main(["plot-curve", str(runs[0]), "--mean-over-seeds"]) == 2

@@ -59,6 +59,7 @@ def test_a_grid_is_trained_evaluated_reported_and_a_rerun_does_no_work(tmp_path)
     assert all(f"| train | {n} |" in table for n in names)
     assert "finished" in status(out) and status(out).count("3/3") == 4
     assert (out / "report" / "learning_curves.png").stat().st_size > 0  # every trial's curve
+    assert (out / "report" / "learning_curves_mean.png").stat().st_size > 0  # seeds' mean
     curves = subprocess.run([sys.executable, "-m", "heightnav.cli", "plot-curve",
                              str(out / names[0]), str(out / "nosuch"), "--out",
                              str(tmp_path / "c.png")], capture_output=True, text=True)

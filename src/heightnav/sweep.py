@@ -446,7 +446,8 @@ def _same_sweep(spec: dict[str, Any]) -> dict[str, Any]:
 
 def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> None:
     """Each trial's final policy on the test seeds (skipped when its eval.json or
-    eval.json.gz exists), then OUT/report/ for the whole grid."""
+    eval.json.gz exists), then OUT/report/ for the whole grid: the table, every trial's
+    learning curve and each network's mean over its seeds."""
     from .eval.evaluate import evaluate, write_results
     from .eval.report import report
 
@@ -468,7 +469,10 @@ def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> N
     print(report(paths, out / "report"), end="")
     from .eval.plots import plot_learning_curves
 
-    print(plot_learning_curves([t.folder for t in done], out / "report" / "learning_curves.png"))
+    folders = [t.folder for t in done]
+    print(plot_learning_curves(folders, out / "report" / "learning_curves.png"))
+    print(plot_learning_curves(folders, out / "report" / "learning_curves_mean.png",
+                               mean_over_seeds=True))
 
 
 def ship_trial(out: str | Path, trial_name: str, name: str, models_dir: str | Path = "models",

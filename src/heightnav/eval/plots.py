@@ -159,8 +159,10 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
             seeds = len({r[1] for r in members})
             label = members[0][2] + (f" ({seeds} seeds)" if seeds > 1 else "")
             for ax, key in keys:
-                x, mean, low, high = seed_mean_curve(
-                    [_read_curve(r[3], "timesteps", key) for r in members])
+                curves = [_read_curve(r[3], "timesteps", key) for r in members]
+                if not any(x for x, _ in curves):
+                    continue  # no finished episode yet: nothing to draw, as for one run
+                x, mean, low, high = seed_mean_curve(curves)
                 ax.plot(x, mean, color=color, lw=1.2, label=label)
                 if len(members) > 1:
                     ax.fill_between(x, low, high, color=color, alpha=0.25, lw=0)
