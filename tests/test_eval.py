@@ -365,9 +365,9 @@ def test_seed_mean_curves_interpolate_within_each_run_and_group_by_network(tmp_p
     plots.plot_learning_curves(runs, tmp_path / "c.png", mean_over_seeds=True)
     success_axis = shown["fig"].axes[0]
     lines = {line.get_label(): list(line.get_ydata()) for line in success_axis.get_lines()}
+    # DS-RNN, with no point yet, draws nothing (and does not stop the figure)
     assert lines == {"height_paper (2 seeds)": pytest.approx([0.2, 0.4, 0.7]),
                      "homogat": pytest.approx([0.2, 0.2, 0.2])}
     assert len(success_axis.collections) == 1  # one band: only HEIGHT has two seeds
-    # a network with no point yet draws nothing (and does not stop the figure)
     # the CLI: the flag needs several runs
     assert main(["plot-curve", str(runs[0]), "--mean-over-seeds"]) == 2
