@@ -359,13 +359,15 @@ def test_seed_mean_curves_interpolate_within_each_run_and_group_by_network(tmp_p
     runs = [run("height_paper", "height", 0, (0.1, 0.3, 0.5)),
             run("height_paper_seed1", "height", 1, (0.3, 0.5, 0.9)),
             run("homogat", "homogat", 0, (0.2, 0.2, 0.2)),
+            run("homogat_seed1", "homogat", 1, ("nan", "nan", "nan")),  # just started
             run("dsrnn", "dsrnn", 0, ("nan", "nan", "nan"))]  # no finished episode yet
     shown = {}
     monkeypatch.setattr(plots, "save_figure", lambda fig, out: shown.setdefault("fig", fig))
     plots.plot_learning_curves(runs, tmp_path / "c.png", mean_over_seeds=True)
     success_axis = shown["fig"].axes[0]
     lines = {line.get_label(): list(line.get_ydata()) for line in success_axis.get_lines()}
-    # DS-RNN, with no point yet, draws nothing (and does not stop the figure)
+    # DS-RNN, with no point yet, draws nothing (and does not stop the figure); HomoGAT's
+    # seed 1, with no point yet, is not counted in its label nor given a band
     assert lines == {"height_paper (2 seeds)": pytest.approx([0.2, 0.4, 0.7]),
                      "homogat": pytest.approx([0.2, 0.2, 0.2])}
     assert len(success_axis.collections) == 1  # one band: only HEIGHT has two seeds

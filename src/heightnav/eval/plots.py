@@ -156,15 +156,18 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
         for network, members in groups.items():
             members.sort(key=lambda r: r[1])
             color = colors.setdefault(network, palette[len(colors) % len(palette)])
-            seeds = len({r[1] for r in members})
-            label = members[0][2] + (f" ({seeds} seeds)" if seeds > 1 else "")
             for ax, key in keys:
-                curves = [_read_curve(r[3], "timesteps", key) for r in members]
-                if not any(x for x, _ in curves):
+                # a seed with no finished episode yet (just started) is neither drawn nor
+                # counted in the legend: the line is the mean of the seeds it shows
+                drawn = [(r, c) for r in members
+                         if len((c := _read_curve(r[3], "timesteps", key))[0])]
+                if not drawn:
                     continue  # no finished episode yet: nothing to draw, as for one run
-                x, mean, low, high = seed_mean_curve(curves)
+                seeds = len({r[1] for r, _ in drawn})
+                label = drawn[0][0][2] + (f" ({seeds} seeds)" if seeds > 1 else "")
+                x, mean, low, high = seed_mean_curve([c for _, c in drawn])
                 ax.plot(x, mean, color=color, lw=1.2, label=label)
-                if len(members) > 1:
+                if len(drawn) > 1:
                     ax.fill_between(x, low, high, color=color, alpha=0.25, lw=0)
         title = "Learning curves (one colour per network and size: the mean of its seeds, "\
                 "band from the lowest to the highest seed)"
