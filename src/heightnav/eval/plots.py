@@ -118,7 +118,8 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
     per network and size (from each run's ``config.yaml``), one line style per seed; a run's
     label is ``labels[i]`` or :func:`run_label`. ``mean_over_seeds``: one line per network
     and size instead, the mean of its seeds (:func:`seed_mean_curve`) with the band from
-    the lowest to the highest seed, labelled by its lowest seed's run and the seed count."""
+    the lowest to the highest seed, labelled by its lowest drawn seed's run and the
+    count of seeds drawn (a seed with no finished episode yet is left out)."""
     import matplotlib
 
     matplotlib.use("Agg")
