@@ -73,11 +73,13 @@ def test_every_shipped_model_loads_and_drives_a_seeded_episode_on_its_scenario()
     from heightnav.rl.checkpoint import load_checkpoint, shipped_names
     from heightnav.viz.recording import play_episode
 
-    # the package's named models and the repo's extra seeds of Table II's methods
-    # (models/<name>_seed<k>/<name>_seed<k>.pt, driven by path)
+    # the package's named models and the repo's other shipped ones (extra seeds of Table
+    # II's methods, the padded "No attn"): models/<name>/<name>.pt, driven by path
     repo_models = Path(__file__).resolve().parents[1] / "models"
-    seeds = sorted(str(p) for p in repo_models.glob("*_seed[0-9]*/*_seed[0-9]*.pt"))
-    assert all(Path(s).stem == Path(s).parent.name for s in seeds), seeds
+    seeds = sorted(str(p) for p in repo_models.glob("*/*.pt")
+                   if p.stem == p.parent.name)
+    assert any("_seed" in s for s in seeds) and not set(map(
+        lambda s: Path(s).stem, seeds)) & set(shipped_names()), seeds
     for name in [*shipped_names(), *seeds]:
         scenario = load_checkpoint(name)["scenario"]["name"]
         r = resolve(name, scenario)

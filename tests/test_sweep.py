@@ -393,3 +393,21 @@ def test_only_runs_the_named_trials_in_the_grid_order(tmp_path, capsys):
     assert main(["sweep", str(spec), "--out", str(out), "--only", "homogat-seed1"]) == 0
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["homogat-seed1"]
     assert load_checkpoint(out / "homogat-seed1")["counters"]["update"] == 3
+
+
+def test_a_cards_training_command_keeps_the_networks_kwargs():
+    """A shipped card's `--set` line must rebuild the network it describes: a run with
+    policy_kwargs (e.g. the authors' padded sum) is another model than the defaults."""
+    import shlex
+
+    from heightnav.rl.config import load_train_config
+    from heightnav.ship import _train_command
+
+    cfg = {"policy": "height_no_attn", "seed": 3, "total_steps": 1000,
+           "policy_kwargs": {"sum_padding": True}}
+    command = _train_command(cfg)
+    sets = shlex.split(command.split("`--set ")[1].split("`")[0])
+    rebuilt = load_train_config(None, sets)
+    assert rebuilt.policy == "height_no_attn" and rebuilt.seed == 3
+    assert rebuilt.policy_kwargs == {"sum_padding": True}
+    assert "policy_kwargs" not in _train_command({**cfg, "policy_kwargs": {}})

@@ -27,6 +27,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 RUN_FILES = ("config.yaml", "scenario.yaml", "progress.csv", "eval.csv")
 NAME_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 
@@ -96,6 +98,11 @@ def _last_row(progress: Path) -> dict[str, str]:
 def _train_command(cfg: dict[str, Any]) -> str:
     sets = [f"policy={cfg['policy']}", f"seed={cfg['seed']}",
             f"total_steps={cfg['total_steps']}"]
+    if cfg.get("policy_kwargs"):
+        # without them the command would train the network's defaults, another model
+        flow = yaml.safe_dump(dict(cfg["policy_kwargs"]), default_flow_style=True,
+                              sort_keys=True).strip()
+        sets.append(f"'policy_kwargs={flow}'")
     return (f"`heightnav train --config run/config.yaml` (in this folder; the same as "
             f"`--set {' '.join(sets)}` on its base config)")
 

@@ -28,7 +28,7 @@ ppo:
   bootstrap_truncated: true
 bf16: auto
 device: auto
-workers: 1
+workers: 2
 torch_threads: 1
 checkpoint_every: 50
 keep_checkpoints: 5
