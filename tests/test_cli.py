@@ -76,11 +76,10 @@ def test_every_shipped_model_loads_and_drives_a_seeded_episode_on_its_scenario()
     # the package's named models and the repo's other shipped ones (extra seeds of Table
     # II's methods, the padded "No attn"): models/<name>/<name>.pt, driven by path
     repo_models = Path(__file__).resolve().parents[1] / "models"
-    seeds = sorted(str(p) for p in repo_models.glob("*/*.pt")
-                   if p.stem == p.parent.name)
-    assert any("_seed" in s for s in seeds) and not set(map(
-        lambda s: Path(s).stem, seeds)) & set(shipped_names()), seeds
-    for name in [*shipped_names(), *seeds]:
+    repo_only = sorted(p for p in repo_models.glob("*/*.pt") if p.stem == p.parent.name)
+    assert any("_seed" in p.stem for p in repo_only), repo_only  # the glob finds them
+    assert not {p.stem for p in repo_only} & set(shipped_names())  # each model once
+    for name in [*shipped_names(), *map(str, repo_only)]:
         scenario = load_checkpoint(name)["scenario"]["name"]
         r = resolve(name, scenario)
         paths = []
