@@ -100,8 +100,7 @@ def _train_command(cfg: dict[str, Any]) -> str:
             f"total_steps={cfg['total_steps']}"]
     if cfg.get("policy_kwargs"):
         # without them the command would train the network's defaults, another model
-        flow = yaml.safe_dump(dict(cfg["policy_kwargs"]), default_flow_style=True,
-                              sort_keys=True).strip()
+        flow = yaml.safe_dump(cfg["policy_kwargs"], default_flow_style=True).strip()
         sets.append(f"'policy_kwargs={flow}'")
     return (f"`heightnav train --config run/config.yaml` (in this folder; the same as "
             f"`--set {' '.join(sets)}` on its base config)")
