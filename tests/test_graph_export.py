@@ -1,5 +1,8 @@
-"""ONNX / TorchScript export: the exported step equals the PyTorch policy over a
-recorded episode, runs in the deploy controller, and rejects foreign files."""
+"""ONNX / torch.export (.pt2) export: the exported step equals the PyTorch policy over a
+recorded episode, runs in the deploy controller, and rejects foreign files (old
+TorchScript files with what to use instead)."""
+
+import warnings
 
 import numpy as np
 import pytest
@@ -67,13 +70,16 @@ def checkpoints(tmp_path_factory):
             "tmp": tmp}
 
 
-@pytest.mark.parametrize("fmt", ["onnx", "torchscript"])
+@pytest.mark.parametrize("fmt", ["onnx", "pt2"])
 @pytest.mark.parametrize("name", ["height", "homogat", "height_subgoal"])
 def test_exported_graph_matches_torch_over_an_episode(checkpoints, fmt, name):
     ckpt = checkpoints[name]
-    out = export_graph(ckpt, checkpoints["tmp"] / f"{name}.{'onnx' if fmt == 'onnx' else 'ts'}",
-                       fmt)
+    with warnings.catch_warnings():
+        # the exporters' own notices are silenced or avoided: none reaches a user
+        warnings.simplefilter("error")
+        out = export_graph(ckpt, checkpoints["tmp"] / f"{name}.{fmt}", fmt)
     graph = GraphPolicy(out)
+    assert graph.backend == fmt
     net, scenario = load_policy(ckpt)
     assert graph.obs_keys == tuple(net.obs_keys)
     assert graph.scenario.to_dict() == scenario.to_dict()
@@ -112,7 +118,7 @@ def test_exported_graph_has_a_dynamic_batch(checkpoints):
 
 
 def test_every_runtime_returns_the_same_step_record(checkpoints):
-    """NumPy runtime, ONNX and TorchScript: step -> PolicyStep(logits, value, state),
+    """NumPy runtime, ONNX and torch.export: step -> PolicyStep(logits, value, state),
     equal logits and states (value None only for the actor-only NumPy runtime)."""
     from heightnav.deploy.export import NumpyHeightPolicy, export_height
     from heightnav.deploy.runtime import PolicyStep
@@ -124,9 +130,9 @@ def test_every_runtime_returns_the_same_step_record(checkpoints):
     start = np.ones(3, bool)
     numpy_rt = NumpyHeightPolicy.load(export_height(net, checkpoints["tmp"] / "rt.npz"))
     runtimes = {"numpy": numpy_rt}
-    for fmt, suffix in (("onnx", "onnx"), ("torchscript", "ts")):
+    for fmt in ("onnx", "pt2"):
         runtimes[fmt] = GraphPolicy(export_graph(checkpoints["height"],
-                                                 checkpoints["tmp"] / f"rt.{suffix}", fmt))
+                                                 checkpoints["tmp"] / f"rt.{fmt}"))
     steps = {name: rt.step(obs, state, start) for name, rt in runtimes.items()}
     for name, out in steps.items():
         assert isinstance(out, PolicyStep), name
@@ -151,13 +157,60 @@ def test_controller_runs_the_onnx_policy_like_the_checkpoint(checkpoints):
 def test_graph_policy_rejects_foreign_files(tmp_path):
     with pytest.raises(FileNotFoundError):
         GraphPolicy(tmp_path / "missing.onnx")
-    bad = tmp_path / "bad.ts"
-    bad.write_bytes(b"not torchscript")
-    with pytest.raises(ValueError, match="not a TorchScript"):
+    bad = tmp_path / "bad.pt2"
+    bad.write_bytes(b"not a program")
+    with pytest.raises(ValueError, match=r"not a torch.export \(.pt2\) file"):
         GraphPolicy(bad)
-    plain = tmp_path / "plain.ts"
-    torch.jit.save(torch.jit.script(torch.nn.Linear(2, 2)), str(plain))
+    plain = tmp_path / "plain.pt2"
+    linear = torch.nn.Linear(2, 2)
+    torch.export.save(torch.export.export(linear, (torch.zeros(1, 2),)), str(plain))
     with pytest.raises(ValueError, match="not a heightnav exported policy"):
         GraphPolicy(plain)
     with pytest.raises(ValueError, match="format"):
         export_graph(shipped_checkpoint(), tmp_path / "x.bin", "tflite")
+    with pytest.raises(ValueError, match="cannot tell the format"):
+        export_graph(shipped_checkpoint(), tmp_path / "x.bin")
+    assert not list(tmp_path.glob("*x*")), "a refused export must write nothing"
+
+
+def _torchscript_like_archive(path):
+    """A zip laid out as torch.jit.save wrote one (serialized code and constants.pkl): the
+    PyTorch that made real ones no longer exists on a current install."""
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("policy/data.pkl", b"")
+        archive.writestr("policy/constants.pkl", b"")
+        archive.writestr("policy/code/__torch__/heightnav.py", "def forward(self): ...")
+        archive.writestr("policy/version", "6")
+    return path
+
+
+@pytest.mark.parametrize("name", ["old.ts", "old.torchscript", "renamed.pt2"])
+def test_an_old_torchscript_file_says_what_to_export_instead(tmp_path, name):
+    from heightnav.deploy.controller import load_runtime
+
+    old = _torchscript_like_archive(tmp_path / name)
+    with pytest.raises(ValueError, match="TorchScript is no longer supported.*--format pt2"):
+        GraphPolicy(old)
+    # the ROS node's loader takes the same path to the same message
+    with pytest.raises(ValueError, match="TorchScript is no longer supported"):
+        load_runtime(str(old))
+    with pytest.raises(ValueError, match="TorchScript is no longer supported"):
+        export_graph(shipped_checkpoint(), tmp_path / "new.ts")
+    with pytest.raises(ValueError, match="TorchScript is no longer supported"):
+        export_graph(shipped_checkpoint(), tmp_path / "new.pt2", "torchscript")
+
+
+def test_cli_export_lists_the_formats_and_refuses_torchscript(tmp_path, capsys):
+    from heightnav.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["export", str(shipped_checkpoint()), "--format", "torchscript"])
+    err = capsys.readouterr().err
+    assert "invalid choice: 'torchscript'" in err and "onnx" in err and "pt2" in err
+    out = tmp_path / "h.pt2"
+    assert main(["export", str(shipped_checkpoint()), "--format", "pt2", "--out",
+                 str(out)]) == 0
+    assert GraphPolicy(out).backend == "pt2"
+    assert not [p for p in tmp_path.iterdir() if p.name != "h.pt2"], list(tmp_path.iterdir())

@@ -168,7 +168,8 @@ def test_a_killed_trial_resumes_from_its_checkpoint_with_every_row_once(tmp_path
 def test_a_trial_that_keeps_crashing_is_marked_failed_and_the_others_finish(tmp_path):
     _base(tmp_path, policy_kwargs={"human_embed_size": 64})
     # 3 heads do not divide 64: that trial's network cannot be built, every attempt
-    spec = _spec(tmp_path, {"set": {"policy_kwargs.hh_heads": [4, 3]}}, retries=1)
+    spec = _spec(tmp_path, {"set": {"policy_kwargs.hh_heads": [4, 3]}}, retries=1,
+                 eval={"scenarios": "train", "episodes": 2})
     out = tmp_path / "sweep"
     proc = _sweep(str(spec), "--out", str(out))
     log, _ = proc.communicate(timeout=300)
@@ -176,9 +177,14 @@ def test_a_trial_that_keeps_crashing_is_marked_failed_and_the_others_finish(tmp_
     bad = json.loads((out / "policy_kwargs.hh_heads=3" / "sweep_trial.json").read_text())
     assert bad["state"] == "failed" and bad["attempts"] == 2
     assert "not divisible by heads" in bad["error"]
-    assert load_checkpoint(out / "policy_kwargs.hh_heads=4")["counters"]["update"] == 3
+    good = out / "policy_kwargs.hh_heads=4"
+    assert load_checkpoint(good)["counters"]["update"] == 3
     table = status(out)
     assert "failed" in table and "finished" in table
+    # the finished trial was tested when it finished, though the grid never completes
+    ev = json.loads((good / "eval.json").read_text())
+    assert ev["scenarios"]["train"]["episodes"] == 2
+    assert not (out / "report").exists(), "the grid's report waits for every trial"
 
 
 def test_a_bad_spec_fails_before_any_run(tmp_path, capsys):
@@ -411,3 +417,4 @@ def test_a_cards_training_command_keeps_the_networks_kwargs():
     assert rebuilt.policy == "height_no_attn" and rebuilt.seed == 3
     assert rebuilt.policy_kwargs == {"sum_padding": True}
     assert "policy_kwargs" not in _train_command({**cfg, "policy_kwargs": {}})
+

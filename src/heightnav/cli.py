@@ -187,10 +187,9 @@ def _cmd_export(args: argparse.Namespace) -> int:
         net, scenario = load_policy(args.checkpoint)
         print(export_height(net, args.numpy, scenario.to_dict()))
     if args.format:
-        from .deploy.graph import export_graph
+        from .deploy.graph import SUFFIXES, export_graph
 
-        suffix = ".onnx" if args.format == "onnx" else ".ts"
-        out = args.out or str(Path(args.checkpoint).with_suffix(suffix))
+        out = args.out or str(Path(args.checkpoint).with_suffix(SUFFIXES[args.format]))
         print(export_graph(args.checkpoint, out, args.format))
     if not (args.weights or args.numpy or args.format):
         print("heightnav export: give --format, --weights and/or --numpy", file=sys.stderr)
@@ -490,13 +489,15 @@ def build_parser() -> argparse.ArgumentParser:
                          "...) with 95%% intervals, written as COLUMN.md under --out")
     rp.set_defaults(func=_cmd_report)
 
-    x = sub.add_parser("export", help="ONNX / TorchScript graph, weights-only checkpoint, "
+    x = sub.add_parser("export", help="ONNX / torch.export graph, weights-only checkpoint, "
                        "NumPy runtime (.npz)")
     x.add_argument("checkpoint")
-    x.add_argument("--format", choices=["onnx", "torchscript"], default=None,
-                   help="export one recurrent step, GRU state as explicit input/output")
+    x.add_argument("--format", choices=["onnx", "pt2"], default=None,
+                   help="export one recurrent step, GRU state as explicit input/output: "
+                        "onnx (onnxruntime, the ROS node) or pt2 (torch.export program; "
+                        "TorchScript is gone from PyTorch 2.16)")
     x.add_argument("--out", default=None, help="--format: output file (default: next to "
-                   "the checkpoint, .onnx or .ts)")
+                   "the checkpoint, .onnx or .pt2)")
     x.add_argument("--weights", default=None, help="write a weights-only checkpoint here")
     x.add_argument("--numpy", default=None, help="write the NumPy/numba HEIGHT runtime here")
     x.set_defaults(func=_cmd_export)
@@ -505,7 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "or the 'scan-filter' that removes map returns from a LiDAR scan")
     ros.add_argument("mode", choices=["run", "bridge", "scan-filter"])
     ros.add_argument("--policy", default=None,
-                     help="run: checkpoint, or an exported .onnx / .ts policy")
+                     help="run: checkpoint, or an exported .onnx / .pt2 policy")
     ros.add_argument("--map", default=None, help="run, scan-filter: map_server YAML of the "
                      "environment, or a shipped map's name (hallway, lounge)")
     ros.add_argument("--world", default=None, help="run: world JSON written by the bridge")

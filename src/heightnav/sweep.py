@@ -18,8 +18,9 @@ run folder ``OUT/<trial>/`` (``heightnav train --resume``, ``eval --checkpoints`
 same command again and finished trials are skipped, unfinished ones resume from their
 last checkpoint. A trial that crashes is resumed from its checkpoint up to ``retries``
 times, then marked failed with its error; the other trials go on. Ctrl-C stops every
-trial with a checkpoint. When every trial has finished, each is evaluated on test seeds
-(disjoint from training) and ``OUT/report/`` gets the table of the whole grid.
+trial with a checkpoint. Each trial is evaluated on test seeds (disjoint from training)
+as soon as it finishes; when every trial has finished, ``OUT/report/`` gets the table of
+the whole grid.
 
 The ``local`` backend runs trials as subprocesses, ``--max-parallel`` at a time, each
 pinned to its own ``--cpus-per-run`` cores (its trainer's workers and threads follow
@@ -387,6 +388,10 @@ def _drive(spec: dict[str, Any], todo: list[Trial], out: Path, runner) -> int:
                 if t.finished():
                     t.save_state(state="finished", error=None)
                     print(f"  {t.name}: finished", flush=True)
+                    if spec.get("eval") and not stop:
+                        # tested as soon as it is trained: a long sweep stopped later
+                        # still has every finished trial's record
+                        evaluate_trial(spec, t)
                 elif stop or code in (128 + signal.SIGINT, 128 + signal.SIGTERM):
                     # a stop asked for is not a crash: it leaves the trial its retries
                     # (else every session's resume would use one up)
@@ -444,28 +449,34 @@ def _same_sweep(spec: dict[str, Any]) -> dict[str, Any]:
     return {**spec, "base": yaml.safe_load(Path(spec["base"]).read_text())}
 
 
+def evaluate_trial(spec: dict[str, Any], t: Trial) -> Path:
+    """The finished trial's final policy on the test seeds of ``spec['eval']``, written
+    to its ``eval.json`` (kept when it or ``eval.json.gz`` exists); returns the path."""
+    from .eval.evaluate import evaluate, write_results
+
+    path = t.folder / "eval.json"
+    if (t.folder / "eval.json.gz").exists() and not path.exists():
+        return t.folder / "eval.json.gz"  # a stored sweep keeps its records gzipped
+    if path.exists():
+        return path
+    ev = spec["eval"]
+    scenarios = ev.get("scenarios", "train")
+    episodes = int(ev.get("episodes", 500))
+    print(f"  {t.name}: evaluating ({scenarios}, {episodes} episodes)", flush=True)
+    results = evaluate(str(t.folder / "checkpoints" / "latest.pt"), scenarios, episodes,
+                       progress=False)
+    results["name"] = t.name
+    write_results(results, str(path), None)
+    return path
+
+
 def evaluate_and_report(spec: dict[str, Any], done: list[Trial], out: Path) -> None:
     """Each trial's final policy on the test seeds (skipped when its eval.json or
     eval.json.gz exists), then OUT/report/ for the whole grid: the table, every trial's
     learning curve and each network's mean over its seeds."""
-    from .eval.evaluate import evaluate, write_results
     from .eval.report import report
 
-    ev = spec["eval"]
-    scenarios = ev.get("scenarios", "train")
-    episodes = int(ev.get("episodes", 500))
-    paths = []
-    for t in done:
-        path = t.folder / "eval.json"
-        if (t.folder / "eval.json.gz").exists() and not path.exists():
-            path = t.folder / "eval.json.gz"  # a stored sweep keeps its records gzipped
-        if not path.exists():
-            print(f"  {t.name}: evaluating ({scenarios}, {episodes} episodes)", flush=True)
-            results = evaluate(str(t.folder / "checkpoints" / "latest.pt"), scenarios,
-                               episodes, progress=False)
-            results["name"] = t.name
-            write_results(results, str(path), None)
-        paths.append(path)
+    paths = [evaluate_trial(spec, t) for t in done]
     print(report(paths, out / "report"), end="")
     from .eval.plots import plot_learning_curves
 

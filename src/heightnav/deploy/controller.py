@@ -39,7 +39,8 @@ class ActionIntegrator:
         self.v = self.w = 0.0
 
 
-GRAPH_SUFFIXES = (".onnx", ".ts", ".torchscript")
+# .ts / .torchscript reach GraphPolicy only to be refused with what to export instead
+GRAPH_SUFFIXES = (".onnx", ".pt2", ".ts", ".torchscript")
 
 
 class Runtime(NamedTuple):
@@ -53,8 +54,8 @@ class Runtime(NamedTuple):
 
 
 def load_runtime(policy: str) -> Runtime:
-    """The run-time form of a policy file: an exported graph (.onnx via onnxruntime, .ts
-    TorchScript), or a checkpoint (the NumPy runtime for HEIGHT networks, torch for the
+    """The run-time form of a policy file: an exported graph (.onnx via onnxruntime, .pt2
+    torch.export), or a checkpoint (the NumPy runtime for HEIGHT networks, torch for the
     others)."""
     from ..policies.height import HeightNet
     from ..rl.checkpoint import load_policy

@@ -1,7 +1,8 @@
-"""Export a trained network as a self-contained graph: ONNX or TorchScript.
+"""Export a trained network as a self-contained graph: ONNX or a torch.export program.
 
 The exported model is one recurrent step with the memory made explicit, so any runtime
-(onnxruntime, libtorch, TensorRT) can run it without heightnav's Python classes:
+(onnxruntime, ``torch.export.load``, AOTInductor, TensorRT) can run it without
+heightnav's Python classes:
 
 * inputs: the network's observation keys in ``obs_keys`` order (float32, masks bool;
   shapes of :func:`heightnav.sim.env.observation_shapes` with a leading batch axis; a
@@ -13,13 +14,22 @@ The exported model is one recurrent step with the memory made explicit, so any r
 
 The batch axis is dynamic. The policy's scenario (its sensor model: rays, field of
 view, padding) and the input names travel inside the file: ONNX ``metadata_props`` or
-TorchScript extra files, key ``heightnav``, so :func:`load_graph_policy` can build the
-observation exactly as the simulator does.
+the ``.pt2`` archive's extra files, key ``heightnav``, so :class:`GraphPolicy` can build
+the observation exactly as the simulator does.
+
+Formats: ``onnx`` (onnxruntime, the ROS node, other languages) and ``pt2`` (an
+ExportedProgram, ``torch.export.save``). TorchScript (``.ts``), this module's earlier
+second format, is gone: PyTorch 2.16 removed ``torch.jit.trace`` and ``torch.jit.load``.
+Such a file is refused with what to export instead.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
+import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +38,28 @@ import numpy as np
 from .runtime import PolicyStep, as_graph_inputs
 
 GRAPH_FORMAT = "heightnav-graph-policy-v1"
-FORMATS = ("onnx", "torchscript")
+FORMATS = ("onnx", "pt2")
+SUFFIXES = {"onnx": ".onnx", "pt2": ".pt2"}
+TORCHSCRIPT_SUFFIXES = (".ts", ".torchscript")
+_NO_TORCHSCRIPT = ("TorchScript is no longer supported (PyTorch 2.16 removed torch.jit "
+                   "tracing and loading): export the checkpoint again with "
+                   "'heightnav export CHECKPOINT --format pt2' (torch.export) or "
+                   "'--format onnx' (onnxruntime, the ROS node)")
+
+
+def format_of(path: str | Path, fmt: str | None = None) -> str:
+    """The export format: ``fmt`` if given, else from the suffix (.onnx, .pt2)."""
+    if fmt == "torchscript" or (fmt is None and Path(path).suffix in TORCHSCRIPT_SUFFIXES):
+        raise ValueError(_NO_TORCHSCRIPT)
+    if fmt is None:
+        by_suffix = {v: k for k, v in SUFFIXES.items()}
+        if Path(path).suffix not in by_suffix:
+            raise ValueError(f"{path}: cannot tell the format from the suffix; name the "
+                             f"file .onnx or .pt2, or give the format ({', '.join(FORMATS)})")
+        return by_suffix[Path(path).suffix]
+    if fmt not in FORMATS:
+        raise ValueError(f"format={fmt!r}: one of {', '.join(FORMATS)}")
+    return fmt
 
 
 def _step_module(net: Any):
@@ -77,17 +108,31 @@ def _metadata(net: Any, scenario: Any, policy: str) -> str:
                        "scenario": scenario.to_dict()})
 
 
+@contextlib.contextmanager
+def _quiet_onnx_exporter() -> Iterator[None]:
+    """Silence two notices of torch's ONNX exporter that say nothing about our graph:
+    the torchvision operators it skips registering (we use none), and that the one
+    ``batch`` axis shared by every input is named once."""
+    log = logging.getLogger("torch.onnx._internal.exporter._registration")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r".*The axis name: \w+ will not be used")
+            yield
+    finally:
+        log.setLevel(level)
+
+
 def export_graph(checkpoint: str | Path, path: str | Path, fmt: str | None = None) -> Path:
-    """Export the network of ``checkpoint`` to ``path`` as ``fmt`` ('onnx' or
-    'torchscript'; default from the suffix: .onnx, else TorchScript)."""
+    """Export the network of ``checkpoint`` to ``path`` as ``fmt`` ('onnx' or 'pt2';
+    default from the suffix)."""
     import torch
 
     from ..rl.checkpoint import load_checkpoint, load_policy
 
     path = Path(path)
-    fmt = fmt or ("onnx" if path.suffix == ".onnx" else "torchscript")
-    if fmt not in FORMATS:
-        raise ValueError(f"format={fmt!r}: one of {', '.join(FORMATS)}")
+    fmt = format_of(path, fmt)
     net, scenario = load_policy(checkpoint)
     net = net.float()
     policy = load_checkpoint(checkpoint)["config"]["policy"]
@@ -96,17 +141,18 @@ def export_graph(checkpoint: str | Path, path: str | Path, fmt: str | None = Non
     names = [*net.obs_keys, "state", "episode_start"]
     meta = _metadata(net, scenario, policy)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    if fmt == "torchscript":
+    # the temp file keeps the suffix: torch.export.save wants a .pt2 name
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    batch = torch.export.Dim("batch", min=1, max=65536)
+    dynamic = ({0: batch},) * len(args)
+    if fmt == "pt2":
         with torch.no_grad():
-            traced = torch.jit.trace(module, args)
-        torch.jit.save(traced, str(tmp), _extra_files={"heightnav": meta})
+            program = torch.export.export(module, args, dynamic_shapes=(dynamic,))
+        torch.export.save(program, str(tmp), extra_files={"heightnav": meta})
     else:
         import onnx
 
-        batch = torch.export.Dim("batch", min=1, max=65536)
-        dynamic = ({0: batch},) * len(args)
-        with torch.no_grad():
+        with torch.no_grad(), _quiet_onnx_exporter():
             torch.onnx.export(module, args, str(tmp), input_names=names,
                               output_names=["logits", "value", "new_state"],
                               dynamic_shapes=(dynamic,), dynamo=True, verbose=False)
@@ -123,8 +169,23 @@ def export_graph(checkpoint: str | Path, path: str | Path, fmt: str | None = Non
     return path
 
 
+def _is_torchscript(path: Path) -> bool:
+    """A TorchScript archive: a zip holding serialized code (``code/__torch__``) and
+    ``constants.pkl``, which a torch.export archive never has."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+    except (zipfile.BadZipFile, OSError):
+        return False
+    return any("/code/__torch__" in n for n in names) and any(
+        n.endswith("/constants.pkl") for n in names)
+
+
 class GraphPolicy:
-    """An exported policy (ONNX via onnxruntime, or TorchScript) with the interface of
+    """An exported policy (ONNX via onnxruntime, or a torch.export ``.pt2``) with the
+    interface of
     :class:`~heightnav.deploy.export.NumpyHeightPolicy`: ``step`` / ``act`` on NumPy
     observation dicts."""
 
@@ -148,14 +209,18 @@ class GraphPolicy:
                                  f"({type(err).__name__}: {str(err)[:200]})") from None
             raw = self._session.get_modelmeta().custom_metadata_map.get("heightnav")
         else:
-            self.backend = "torchscript"
+            if path.suffix in TORCHSCRIPT_SUFFIXES or _is_torchscript(path):
+                raise ValueError(f"{path}: {_NO_TORCHSCRIPT}")
+            self.backend = "pt2"
             import torch
 
             extra = {"heightnav": ""}
             try:
-                self._module = torch.jit.load(str(path), _extra_files=extra)
-            except RuntimeError as err:
-                raise ValueError(f"{path}: not a TorchScript file ({err})") from None
+                program = torch.export.load(str(path), extra_files=extra)
+            except Exception as err:  # torch raises assorted types for a foreign file
+                raise ValueError(f"{path}: not a torch.export (.pt2) file "
+                                 f"({type(err).__name__}: {str(err)[:200]})") from None
+            self._module = program.module()
             raw = extra["heightnav"]
         try:
             meta = json.loads(raw)

@@ -1,5 +1,5 @@
 """The one interface of a policy at run time (robot side): NumPy HEIGHT runtime, ONNX
-and TorchScript graphs alike.
+and torch.export graphs alike.
 
 ``step(obs, state, episode_start) -> PolicyStep(logits, value, state)`` on (B, ...)
 arrays; ``value`` is None for a runtime that carries no critic (the NumPy one: a robot

@@ -43,7 +43,7 @@ class OccupancyMap:
 def load_map(path: str | Path) -> OccupancyMap:
     """Read a map_server YAML and its image (trinary / scale modes: occupied where the
     occupancy probability exceeds ``occupied_thresh``; unknown counts as free)."""
-    import imageio.v2 as imageio
+    import imageio.v3 as iio
 
     path = Path(path)
     if not path.exists():
@@ -88,7 +88,9 @@ def load_map(path: str | Path) -> OccupancyMap:
     if not image.is_file():
         raise MapError(f"{name}: image {str(image)!r} does not exist")
     try:
-        pixels = np.asarray(imageio.imread(image))
+        # Pillow reads every image kind map_server does (PGM, PNG, BMP, ...); naming it
+        # keeps imageio from trying its deprecated plugins on a damaged file
+        pixels = np.asarray(iio.imread(image, plugin="pillow"))
     except Exception as err:  # imageio raises many types for a bad file; say it plainly
         raise MapError(f"{name}: image {str(image)!r} cannot be read (truncated, corrupt "
                        f"or not an image): {type(err).__name__}: {err}") from None

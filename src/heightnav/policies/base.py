@@ -195,6 +195,13 @@ class RecurrentActorCritic(nn.Module):
         self.head_sizes = tuple(int(h) for h in head_sizes)
         self.last_attention: dict[str, Tensor] = {}
 
+    def _keep_attention(self, weights: dict[str, Tensor]) -> None:
+        """Keep the last step's attention weights for the renderer. Not while a graph is
+        exported: they are no part of the exported step, and an exporter warns about
+        tensors assigned to a module during its trace."""
+        if not torch.compiler.is_exporting():
+            self.last_attention = weights
+
     def _build_core(self, feature_size: int) -> None:
         hs = self.hidden_size
         # GRU written out so the input projection runs once for all T x B samples

@@ -95,7 +95,7 @@ class HomoGAT(RecurrentActorCritic):
         mask = torch.cat([always, obs["human_mask"].bool()], dim=1)
         # the robot row of the shared self-attention: one attention for all node types
         out, w = self.attention(r, tokens, mask)
-        self.last_attention = {"tokens": w[:, 0].detach()}
+        self._keep_attention({"tokens": w[:, 0].detach()})
         return self.merge(out[:, 0])
 
 
@@ -157,8 +157,8 @@ class DSRNNCircles(RecurrentActorCritic):
                                      mask)
         m = obs["human_mask"].shape[1]
         w = w.detach()
-        self.last_attention = {"rh": w[:, :m],
-                               "obstacles": F.pad(w[:, m:], (0, padded - kept))}
+        self._keep_attention({"rh": w[:, :m],
+                              "obstacles": F.pad(w[:, m:], (0, padded - kept))})
         return torch.cat([self.rh_out(v), self.robot_out(robot_emb)], dim=-1)
 
 
@@ -249,8 +249,8 @@ class DSRNN(RecurrentActorCritic):
         key = self.attention_spatial(spatial)
         scores = (key * query[:, None, :]).sum(-1) / math.sqrt(query.shape[-1])
         weights = masked_softmax(scores, mask)
-        self.last_attention = {"rh": weights[:, :self.num_humans].detach(),
-                               "obstacles": weights[:, self.num_humans:].detach()}
+        self._keep_attention({"rh": weights[:, :self.num_humans].detach(),
+                              "obstacles": weights[:, self.num_humans:].detach()})
         return (weights[..., None] * spatial).sum(1)
 
     def _node_input(self, robot_node: Tensor, temporal: Tensor, attended: Tensor) -> Tensor:

@@ -157,5 +157,5 @@ class HeightNet(RecurrentActorCritic):
 
         pc = obs["point_cloud"].to(dtype) / self.point_cloud_scale
         v_o = self.obstacle_out(self.cnn(pc[:, None, :]))
-        self.last_attention = attn
+        self._keep_attention(attn)
         return torch.cat([v_rh, v_r, v_o], dim=-1)
