@@ -185,6 +185,12 @@ def test_a_trial_that_keeps_crashing_is_marked_failed_and_the_others_finish(tmp_
     ev = json.loads((good / "eval.json").read_text())
     assert ev["scenarios"]["train"]["episodes"] == 2
     assert not (out / "report").exists(), "the grid's report waits for every trial"
+    # a trial that an older sweep finished untested is tested when the sweep goes on
+    (good / "eval.json").unlink()
+    proc = _sweep(str(out))
+    log, _ = proc.communicate(timeout=300)
+    assert "finished, skipped" in log and "evaluating" in log, log
+    assert json.loads((good / "eval.json").read_text())["scenarios"]["train"]["episodes"] == 2
 
 
 def test_a_bad_spec_fails_before_any_run(tmp_path, capsys):

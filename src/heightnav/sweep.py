@@ -362,6 +362,8 @@ def _drive(spec: dict[str, Any], todo: list[Trial], out: Path, runner) -> int:
             if t.state["state"] != "finished":
                 t.save_state(state="finished", error=None)
             print(f"  {t.name}: finished, skipped")
+            if spec.get("eval"):
+                evaluate_trial(spec, t)  # one that finished untested (an older sweep)
         elif t.state["state"] == "failed" and t.state["attempts"] > spec["retries"]:
             print(f"  {t.name}: failed earlier ({t.state['error']}); delete its "
                   f"{STATE_FILE} to try again")
