@@ -172,7 +172,19 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from .eval.report import report
 
-    print(report(args.results, args.out, args.paired_against, args.matrix), end="")
+    families = {}
+    for item in args.family or []:
+        name, sep, members = item.partition("=")
+        methods = [m.strip() for m in members.split(",") if m.strip()]
+        if not sep or not name.strip() or not methods:
+            raise ValueError(f"--family {item!r}: NAME=METHOD,METHOD,...")
+        if name.strip() in families:
+            raise ValueError(f"--family {name.strip()!r} given twice")
+        families[name.strip()] = methods
+    if families and not args.seed_level:
+        raise ValueError("--family needs --seed-level METHOD (the reference of its claims)")
+    print(report(args.results, args.out, args.paired_against, args.matrix,
+                 args.seed_level, families or None), end="")
     return 0
 
 
@@ -484,6 +496,15 @@ def build_parser() -> argparse.ArgumentParser:
                          "run on the same episodes; if NAME is <method>-seed<k> and more "
                          "seeds of <method> are given, also <method>'s mean over its "
                          "seeds vs each other method's, with a bootstrap interval")
+    rp.add_argument("--seed-level", default=None, metavar="METHOD",
+                    help="compare METHOD with every other method at the seed level: "
+                         "mean, sd and t interval over each method's seeds (runs named "
+                         "<method>-seed<k>), Welch's test per claim, Holm-corrected "
+                         "within each --family")
+    rp.add_argument("--family", action="append", default=None, metavar="NAME=M1,M2,...",
+                    help="with --seed-level: a family of claims 'METHOD > Mi' declared "
+                         "in advance, pooled over the settings and Holm-corrected "
+                         "together (repeatable; default: one family of every method)")
     rp.add_argument("--matrix", default=None, metavar="COLUMN",
                     help="methods x scenarios of one column (success_rate, collision_rate, "
                          "...) with 95%% intervals, written as COLUMN.md under --out")

@@ -15,8 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from . import stats
 from .evaluate import TABLE_SCENARIOS
 from .plots import save_figure
+from .stats import method_of
 
 # column -> (label, higher is better?)
 COLUMNS = {
@@ -241,11 +243,6 @@ def paired_table(results: list[dict[str, Any]], against: str, alpha: float = 0.0
         f"(family-wise error {alpha}).\n"
 
 
-def method_of(name: str) -> str | None:
-    """``<method>-seed<k>`` (as sweeps name their runs) -> ``<method>``; None for a name
-    without a seed (a planner, a one-off run)."""
-    m = re.fullmatch(r"(.+)-seed\d+(.*)", name)
-    return m.group(1) + m.group(2) if m else None
 
 
 def seed_table(results: list[dict[str, Any]]) -> str:
@@ -347,6 +344,76 @@ def method_comparison(results: list[dict[str, Any]], against: str) -> str:
         "contributes no training-seed spread to it.\n"
 
 
+def _cell(summary: stats.SeedSummary) -> str:
+    if summary.seeds < 2:
+        return f"{summary.mean:.3f} (1 seed)"
+    return f"{summary.mean:.3f} ± {summary.sd:.3f} ({summary.low:.3f} to {summary.high:.3f})"
+
+
+def seed_level_table(results: list[dict[str, Any]], reference: str,
+                     families: dict[str, list[str]] | None = None) -> str:
+    """Methods compared at the seed level (:mod:`heightnav.eval.stats`): per method the
+    mean ± sd over its seeds with the t 95% interval (df = seeds - 1), per setting and
+    pooled; then each declared family of claims "``reference`` > method" on the pooled
+    rates, by Welch's test, Holm-corrected within the family; then the per-setting
+    differences, uncorrected (secondary). ``families``: name -> methods (default: one
+    family of every other method)."""
+    rates = stats.per_seed_rates(results)
+    if reference not in rates:
+        raise ValueError(f"--seed-level {reference!r}: no such method among the results "
+                         f"({', '.join(rates)})")
+    others = [m for m in rates if m != reference]
+    families = families or {"all": others}
+    for name, members in families.items():
+        missing = [m for m in members if m not in rates or m == reference]
+        if missing:
+            raise ValueError(f"--family {name}: {', '.join(missing)}: not a method among "
+                             f"the results other than {reference} ({', '.join(others)})")
+    scenarios = [s for s in _scenario_order(results) if any(s in r for r in rates.values())]
+    cols = [*scenarios, "pooled"]
+    lines = ["Per method: success over training seeds, mean ± sd (t 95% interval, "
+             "df = seeds - 1); pooled = every setting's episodes together.", "",
+             "| Method | seeds | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
+    for method, by_scen in rates.items():
+        cells = [_cell(stats.t_interval(by_scen[c])) if c in by_scen else "-" for c in cols]
+        lines.append(f"| {method_label(method)} | {len(by_scen.get('pooled', []))} | "
+                     + " | ".join(cells) + " |")
+    ref = rates[reference]
+    for name, members in families.items():
+        tests = [stats.welch(ref["pooled"], rates[m]["pooled"]) for m in members]
+        adjusted = stats.holm_adjust([t.p_value for t in tests])
+        lines += ["", f"Family {name!r} (declared in advance): {reference} > each method, "
+                  f"pooled; Welch's t-test on the per-seed rates, Holm-corrected over its "
+                  f"{sum(not math.isnan(t.p_value) for t in tests)} tests.", "",
+                  f"| Claim | seeds | {reference} minus it (95% interval) | df | p | "
+                  "p (Holm) | verdict |", "|---|---|---|---|---|---|---|"]
+        for m, t, adj in zip(members, tests, adjusted, strict=True):
+            lines.append(f"| {reference} > {method_label(m)} | {t.seeds_a} vs {t.seeds_b} | "
+                         + _welch_cells(t) + f" | {_p(adj)} | "
+                         f"{stats.verdict(t.difference, adj)} |")
+    lines += ["", f"Per setting (secondary, no correction): {reference} minus each method, "
+              "Welch.", "", "| Setting | Method | seeds | difference (95% interval) | df | "
+              "p |", "|---|---|---|---|---|---|"]
+    for scen in scenarios:
+        for m in others:
+            if scen in rates[m] and scen in ref:
+                t = stats.welch(ref[scen], rates[m][scen])
+                lines.append(f"| {scen} | {method_label(m)} | {t.seeds_a} vs {t.seeds_b} | "
+                             + _welch_cells(t) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _p(p: float) -> str:
+    return "-" if math.isnan(p) else f"{p:.3g}"
+
+
+def _welch_cells(t: stats.WelchResult) -> str:
+    if math.isnan(t.p_value):
+        return f"{t.difference:+.3f} (needs >= 2 seeds of each) | - | -"
+    return (f"{t.difference:+.3f} ({t.low:+.3f} to {t.high:+.3f}) | {t.df:.1f} | "
+            f"{_p(t.p_value)}")
+
+
 def matrix_table(results: list[dict[str, Any]], col: str = "success_rate") -> str:
     """Methods x scenarios: ``col`` with its 95% interval in each cell, the best of each
     scenario in bold (the generalization table: many worlds, one number each)."""
@@ -379,10 +446,20 @@ def matrix_table(results: list[dict[str, Any]], col: str = "success_rate") -> st
 
 
 def report(paths: list[str | Path], out_dir: str | Path | None = None,
-           paired_against: str | None = None, matrix: str | None = None) -> str:
+           paired_against: str | None = None, matrix: str | None = None,
+           seed_level: str | None = None,
+           families: dict[str, list[str]] | None = None) -> str:
     """The long table (every column per scenario and method), or with ``matrix`` (a
-    column: success_rate, collision_rate, ...) methods x scenarios of that column."""
+    column: success_rate, collision_rate, ...) methods x scenarios of that column;
+    ``seed_level`` (a method) adds the seed-level comparisons of :func:`seed_level_table`
+    (``families``: the declared claims)."""
     results = load_results(paths)
+    names = [r["name"] for r in results]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        # the same run twice would be two rows, and two "seeds" of one seed
+        raise ValueError(f"results named {', '.join(twice)} given more than once "
+                         "(the same run twice, or two runs that share a name)")
     if matrix is not None and matrix not in COLUMNS:
         raise ValueError(f"--matrix {matrix!r}: not a column ({', '.join(COLUMNS)})")
     rows = table_rows(results)
@@ -393,8 +470,12 @@ def report(paths: list[str | Path], out_dir: str | Path | None = None,
         seeds = seed_table(results)
         if seeds:
             md += "\nAcross seeds:\n\n" + seeds
+    if seed_level:
+        md += "\n## Seed level (methods compared by their training seeds)\n\n" + \
+            seed_level_table(results, seed_level, families)
     if paired_against:
-        md += "\nPaired comparison (same test episodes):\n\n" + \
+        md += "\nPer-checkpoint paired comparison (one run against each other run, on " \
+            "the same test episodes):\n\n" + \
             paired_table(results, paired_against)
         method = method_of(paired_against)
         if method is not None and sum(method_of(r["name"]) == method for r in results) > 1:
