@@ -8,7 +8,6 @@ import gzip
 import io
 import json
 import math
-import re
 import sys
 from pathlib import Path
 from typing import Any
