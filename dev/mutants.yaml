@@ -211,3 +211,49 @@
   find: "i.get(\"final_obs\", r[0])"
   replace: "r[0]"
   tests: [tests/test_mixture.py]
+# round 3: seeds, seed-level statistics, placement fallbacks, zero humans, sweeps
+- id: seed-range-upper-unchecked
+  file: src/heightnav/sim/env.py
+  find: "if low < 0 or high >= SEED_LIMIT:"
+  replace: "if low < 0:"
+  tests: [tests/test_env.py]
+- id: cli-negative-seed-accepted
+  file: src/heightnav/argtypes.py
+  find: "seed = integer(0, SEED_LIMIT - 1,"
+  replace: "seed = integer(None, SEED_LIMIT - 1,"
+  tests: [tests/test_cli.py]
+- id: t-interval-df-n
+  file: src/heightnav/eval/stats.py
+  find: "half = float(stats.t.ppf(0.5 + level / 2, x.size - 1)) * sd / math.sqrt(x.size)"
+  replace: "half = float(stats.t.ppf(0.5 + level / 2, x.size)) * sd / math.sqrt(x.size)"
+  tests: [tests/test_stats.py]
+- id: welch-df-pooled
+  file: src/heightnav/eval/stats.py
+  find: "df = (va + vb) ** 2 / (va**2 / (x.size - 1) + vb**2 / (y.size - 1))"
+  replace: "df = float(x.size + y.size - 2)"
+  tests: [tests/test_stats.py]
+- id: holm-is-bonferroni
+  file: src/heightnav/eval/stats.py
+  find: "running = max(running, min(1.0, (len(order) - rank) * p_values[i]))"
+  replace: "running = min(1.0, len(order) * p_values[i])"
+  tests: [tests/test_stats.py]
+- id: fallback-limit-never-refuses
+  file: src/heightnav/eval/evaluate.py
+  find: "if severe > FALLBACK_LIMIT * len(seeds) and not allow:"
+  replace: "if severe > len(seeds) and not allow:"
+  tests: [tests/test_faults.py]
+- id: goal-seeker-empty-crowd
+  file: src/heightnav/policies/simple.py
+  find: "np.where(blocking, h_dist, np.inf).min(axis=1, initial=np.inf)"
+  replace: "np.where(blocking, h_dist, np.inf).min(axis=1)"
+  tests: [tests/test_cli.py]
+- id: nan-weights-loaded
+  file: src/heightnav/rl/checkpoint.py
+  find: "if v.is_floating_point() and not bool(v.isfinite().all())]"
+  replace: "if v.is_floating_point() and False]"
+  tests: [tests/test_rl.py]
+- id: sweep-trial-tested-only-at-the-end
+  file: src/heightnav/sweep.py
+  find: "if spec.get(\"eval\") and not stop:"
+  replace: "if False:"
+  tests: [tests/test_sweep.py]

@@ -71,7 +71,9 @@ def make_copy(where: Path, mutant: dict | None, source: Path = ROOT) -> None:
 def run_tests(where: Path, tests: list[str], timeout: float) -> tuple[int | None, float, str]:
     env = {**os.environ, "PYTHONPATH": str(where / "src"),
            "NUMBA_CACHE_DIR": str(where / ".numba_cache"), "PYTHONDONTWRITEBYTECODE": "1"}
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    # -n 0: one process per mutant; --jobs runs mutants side by side instead
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-n", "0", "-p", "no:cacheprovider",
+           *tests]
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, cwd=where, env=env, capture_output=True, text=True,

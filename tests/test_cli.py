@@ -1,5 +1,6 @@
 import imageio.v2 as imageio
 import numpy as np
+import pytest
 
 from heightnav.cli import main
 
@@ -91,3 +92,85 @@ def test_every_shipped_model_loads_and_drives_a_seeded_episode_on_its_scenario()
         np.testing.assert_array_equal(paths[0], paths[1])  # same seed, same episode
         assert not np.array_equal(paths[0][0], paths[2][0]), name  # another seed, another
         assert np.linalg.norm(paths[0][-1] - paths[0][0]) > 0.3, name  # it drives
+
+
+ZERO_HUMANS = ["humans.count_min=0", "humans.count_max=0", "humans.static_min=0",
+               "humans.static_max=0"]
+
+
+def test_a_world_without_humans_runs_everywhere(tmp_path, capsys):
+    """A legal world with no people: every planner and network drives it, the renderer
+    draws it, the Gymnasium spaces hold it (an empty human set) and check_env passes."""
+    import gymnasium
+    from gymnasium.utils.env_checker import check_env
+
+    from heightnav.policies import NETWORKS, PLANNERS
+    from heightnav.policies.spec import resolve
+    from heightnav.viz import viewer
+    from heightnav.viz.recording import play_episode
+
+    for name in [*PLANNERS, *(n for n in NETWORKS if n != "dsrnn_circles")]:
+        spec = name if name in PLANNERS else f"untrained:{name}"
+        r = resolve(spec, "train", ZERO_HUMANS)
+        assert r.env.cfg.max_humans == 0
+        play_episode(r.env, r.policy, 3, max_steps=15)  # no error is the assertion
+    out = tmp_path / "z.png"
+    assert main(["render", "--policy", "goal_seeker,height", "--seed", "1", "--max-steps",
+                 "4", "--set", *ZERO_HUMANS, "--out", str(out)]) == 0
+    assert "still running after 4 steps" in capsys.readouterr().out and out.exists()
+    episodes = viewer.record("goal_seeker", "train", [0], ZERO_HUMANS)
+    assert viewer.write_page(episodes, tmp_path / "z.html", "zero").exists()
+    env = gymnasium.make("heightnav/CrowdNav-v0", scenario="train", overrides=ZERO_HUMANS)
+    assert env.observation_space["human_mask"].shape == (0,)
+    check_env(env.unwrapped)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["render", "--fps", "0"], "argument --fps: 0 must be >= 1"),
+    (["render", "--fps", "-3"], "argument --fps: -3 must be >= 1"),
+    (["render", "--max-steps", "0"], "argument --max-steps: 0 must be >= 1"),
+    (["render", "--max-steps", "-5"], "argument --max-steps"),
+    (["render", "--seed", "-1"], "argument --seed: -1 must be in [0, 9223372036854775807]"),
+    (["render", "--seed", str(2**70)], "argument --seed"),
+    (["render", "--seed", "1.5"], "is not an integer"),
+    (["render", "--out", "/proc/x.gif"], "cannot write in '/proc'"),
+    (["render", "--out", "ep.avi"], "must end in .gif, .mp4, .png"),
+    (["demo", "--seed", "-2"], "argument --seed"),
+    (["demo", "--out", "demo.txt"], "must end in"),
+    (["eval", "--policy", "dwa", "--episodes", "-5"], "argument --episodes: -5 must be >= 1"),
+    (["eval", "--policy", "dwa", "--episodes", "0"], "argument --episodes"),
+    (["eval", "--policy", "dwa", "--num-envs", "0"], "argument --num-envs"),
+    (["eval", "--policy", "dwa", "--num-envs", "-1"], "argument --num-envs"),
+    (["eval", "--policy", "dwa", "--json", ""], "argument --json: an empty path"),
+    (["eval", "--policy", "dwa", "--json", "out.yaml"], "must end in .json"),
+    (["eval", "--policy", "dwa", "--csv", "out.json"], "must end in .csv"),
+    (["eval", "--policy", "dwa", "--threads", "0"], "argument --threads"),
+    (["eval", "--policy", "dwa", "--seed-offset", "-1"], "argument --seed-offset"),
+    (["view", "x.json", "--limit", "-1"], "argument --limit: -1 must be >= 1"),
+    (["view", "x.json", "--out", "page.txt"], "must end in .html"),
+])
+def test_bad_arguments_are_refused_before_any_work(argv, says, capsys, tmp_path,
+                                                   monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert f"heightnav {argv[0]}: error: " in err and says in err, err
+    assert "Traceback" not in err
+
+
+def test_scenarios_show_prints_a_yaml_file_that_loads(tmp_path, capsys):
+    from heightnav.config import load_scenario
+
+    assert main(["scenarios", "--show", "more_crowded"]) == 0
+    path = tmp_path / "my.yaml"
+    path.write_text(capsys.readouterr().out)
+    assert load_scenario(path).to_dict() == {**load_scenario("more_crowded").to_dict(),
+                                             "name": "more_crowded"}
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("# nothing set\n")
+    assert main(["render", "--scenario", str(empty), "--out", str(tmp_path / "e.png")]) == 2
+    assert "is empty" in capsys.readouterr().err

@@ -44,7 +44,7 @@ def test_exported_policy_matches_torch(tmp_path, kw, batch):
 
 
 def test_export_rejects_other_networks_and_bad_files(tmp_path):
-    with pytest.raises(TypeError, match="HEIGHT"):
+    with pytest.raises(ValueError, match="HEIGHT networks.*--format onnx or pt2"):
         export_height(make("homogat", scenario="train"), tmp_path / "x.npz")
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not a zip")

@@ -506,3 +506,18 @@ def test_discomfort_term_is_the_shortfall_of_the_closest_distance(gap):
         assert got < 0
     else:
         assert got == 0.0
+
+
+def test_seeds_outside_the_int64_range_are_refused_not_wrapped():
+    """env b gets seed + b: a seed whose last env would pass 2**63 - 1 would wrap into
+    negative seeds (other envs' episodes); it is refused, as is a negative seed."""
+    env = BatchedNavEnv("train", 4, autoreset=False)
+    top = 2**63 - 4
+    _, info = env.reset(seed=top)  # the last env's seed is 2**63 - 1: still a seed
+    assert list(info["seeds"]) == [top, top + 1, top + 2, top + 3]
+    for kwargs in ({"seed": top + 1}, {"seed": 2**63 - 2}, {"seed": -1},
+                   {"seeds": [0, 1, 2, -3]}, {"seeds": [0, 1, 2, 2**64]}):
+        with pytest.raises(ValueError, match=r"\[0, 2\*\*63\)"):
+            env.reset(**kwargs)
+    with pytest.raises(ValueError, match="must be 4 integers"):
+        env.reset(seeds=[0.5, 1, 2, 3])

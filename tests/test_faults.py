@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import yaml
 
@@ -128,3 +129,29 @@ def test_a_new_run_removes_temp_files_a_killed_writer_left(tmp_path):
     assert r.returncode == 0, r.stderr
     assert not stray.exists() and keep.exists()
     assert (out / "checkpoints" / "latest.pt").exists()
+
+
+def test_eval_refuses_a_scenario_whose_episodes_fall_back_unless_asked(tmp_path):
+    """A start-goal distance no free pair in the arena can have: every episode would put
+    the robot on the default line and score as if it were the scenario. Refused before
+    any episode runs; with --allow-fallbacks it runs and the summary says so."""
+    from heightnav.eval.evaluate import check_placements
+
+    cfg = load_scenario("train", ["robot.goal_dist_min=11", "robot.goal_dist_max=11.5"])
+    path = tmp_path / "far_goal.yaml"
+    path.write_text(yaml.safe_dump(cfg.to_dict()))
+    r = _cli("eval", "--policy", "goal_seeker", "--episodes", "20", "--no-progress",
+             "--scenario", str(path))
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert "20 of 20 test episodes could not be generated" in r.stderr
+    assert "robot_placement_failed in 20" in r.stderr and "--allow-fallbacks" in r.stderr
+    out = tmp_path / "res.json"
+    r = _cli("eval", "--policy", "goal_seeker", "--episodes", "20", "--no-progress",
+             "--scenario", str(path), "--allow-fallbacks", "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "robot_placement_failed 20 of 20" in r.stdout
+    summary = json.loads(out.read_text())["scenarios"][str(path)]
+    assert summary["fallback_episodes"]["robot_placement_failed"] == 20
+    # a shipped scenario passes the check (its relaxations are not severe)
+    counts = check_placements(load_scenario("train"), np.arange(200))
+    assert "robot_placement_failed" not in counts

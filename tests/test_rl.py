@@ -148,6 +148,27 @@ def test_bad_checkpoints_give_clear_errors(tmp_path):
         load_checkpoint(foreign)
     with pytest.raises(CheckpointError, match="no such file"):
         load_checkpoint(tmp_path / "missing.pt")
+    # a checkpoint whose stored network does not match its weights, or cannot be built
+    from heightnav.rl.checkpoint import save_checkpoint
+
+    data = load_checkpoint(out / "checkpoints" / "latest.pt")
+    cases = [
+        ({**data, "config": {**data["config"], "policy_kwargs": {}}}, "weights do not fit"),
+        ({**data, "config": {**data["config"], "policy": "homogat"}}, "cannot be built"),
+        ({**data, "config": {**data["config"], "policy_kwargs": {"no_such_arg": 1}}},
+         "cannot be built here"),
+        ({**data, "config": {**data["config"], "policy_kwargs": {"human_embed_size": 64,
+                                                                 "hh_heads": 3}}},
+         "cannot be built here"),
+        ({k: v for k, v in data.items() if k != "model"}, "missing 'model'"),
+        ({**data, "config": {"seed": 0}}, "no config.policy"),
+        ({**data, "model": {k: v * float("nan") for k, v in data["model"].items()}},
+         "NaN or inf.*use an earlier one"),
+    ]
+    for i, (bad, says) in enumerate(cases):
+        path = save_checkpoint(bad, tmp_path / f"bad{i}.pt")
+        with pytest.raises(CheckpointError, match=says):
+            load_policy(path)
 
 
 def test_sigterm_stops_with_a_checkpoint(tmp_path):

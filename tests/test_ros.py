@@ -150,7 +150,9 @@ def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
     seed = next(s for s in range(20) if run_in_process(str(policy), scenario, s)["outcome"]
                 == "success")
     expected = run_in_process(str(policy), scenario, seed)
-    env = {**os.environ, "ROS_DOMAIN_ID": str(40 + os.getpid() % 100)}
+    # 86-90: apart from test_ros_faults.py (58-85) and this file's 91-92, so the files can
+    # run side by side (pytest -n 2) without hearing each other
+    env = {**os.environ, "ROS_DOMAIN_ID": str(86 + os.getpid() % 5)}
     world, result = tmp_path / "world.json", tmp_path / "result.json"
     cli = [sys.executable, "-m", "heightnav.cli", "ros"]
     bridge = subprocess.Popen([*cli, "bridge", "--scenario", scenario, "--seed", str(seed),

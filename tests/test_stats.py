@@ -45,7 +45,7 @@ def test_welch_rejects_at_its_nominal_rate_under_no_difference_and_finds_a_real_
 
 
 def test_welch_by_hand_and_the_cases_without_a_test():
-    a, b = [0.86, 0.88, 0.85], [0.83, 0.82, 0.85]
+    a, b = [0.86, 0.88, 0.85], [0.80, 0.82, 0.87]  # unequal spreads: df < 4
     t = stats.welch(a, b)
     va, vb = np.var(a, ddof=1) / 3, np.var(b, ddof=1) / 3
     assert t.difference == pytest.approx(np.mean(a) - np.mean(b))

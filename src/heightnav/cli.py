@@ -7,6 +7,9 @@ import json
 import sys
 from pathlib import Path
 
+from . import argtypes
+
+VIDEO_SUFFIXES = (".gif", ".mp4", ".png")
 POLICY_SPEC = ("a planner, a shipped model (height, height_hallway, ...), "
                "untrained:<network>, or a checkpoint file")
 
@@ -46,11 +49,17 @@ def _cmd_render(args: argparse.Namespace) -> int:
         policy, env, name = _policy_and_env(spec, args.scenario, args.set)
         frames, record = record_episode(env, policy, args.seed, args.max_steps, title=name)
         videos.append(frames)
-        records.append({"policy": spec, **record})
+        records.append({"policy": spec, "frames": len(frames), **record})
     frames = videos[0] if len(videos) == 1 else side_by_side(videos)
     out = save_frames(frames, args.out, fps=args.fps)
-    print(json.dumps({"out": str(out), "frames": len(frames), "episodes": records},
-                     default=str))
+    for rec in records:
+        if "outcome" in rec:
+            print(f"{rec['policy']}: {rec['outcome']} after {rec['steps']} steps, path "
+                  f"{rec['path_length']:.2f} m")
+        else:
+            print(f"{rec['policy']}: still running after {rec['frames'] - 1} steps "
+                  "(--max-steps)")
+    print(f"seed {args.seed}: {len(frames)} frames -> {out}")
     return 0
 
 
@@ -153,7 +162,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     results = evaluate(policy, args.scenario, args.episodes, args.seed_offset,
                        num_envs=args.num_envs, progress=not args.no_progress,
                        on_scenario=partial if args.json else None, device=args.device,
-                       threads=threads)
+                       threads=threads, allow_fallbacks=args.allow_fallbacks)
     if args.checkpoints:
         results["selection"] = scores
     if args.name:
@@ -376,6 +385,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     from .config import load_scenario, scenario_names
 
+    if args.show:
+        import yaml
+
+        # the YAML alone, so that `heightnav scenarios --show train > my.yaml` is a file
+        # that --scenario my.yaml loads
+        print(yaml.safe_dump(load_scenario(args.show).to_dict(), sort_keys=False), end="")
+        return 0
     for name in scenario_names():
         cfg = load_scenario(name)
         where = f"map {cfg.map.file}" if cfg.map.file else f"{cfg.world.arena_size:g} m arena"
@@ -386,10 +402,6 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
         print(f"{name:18s} humans {people}  "
               f"obstacles {cfg.obstacles.count_min}-{cfg.obstacles.count_max}  {where}  "
               f"detection {cfg.sensors.detection_fov:g} deg")
-    if args.show:
-        import yaml
-
-        print(yaml.safe_dump(load_scenario(args.show).to_dict(), sort_keys=False))
     return 0
 
 
@@ -399,8 +411,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="run one episode and write a GIF")
     d.add_argument("--scenario", default="train")
-    d.add_argument("--seed", type=int, default=0)
-    d.add_argument("--out", default="heightnav_demo.gif")
+    d.add_argument("--seed", type=argtypes.seed, default=0, help="the episode's seed")
+    d.add_argument("--out", type=argtypes.out_file(*VIDEO_SUFFIXES),
+                   default="heightnav_demo.gif", help="the episode as .gif, .mp4 or .png")
     d.add_argument("--policy", default=None,
                    help="a planner, a shipped model or a checkpoint (default: height, the "
                         "shipped HEIGHT)")
@@ -408,12 +421,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("render", help="render one seeded episode (.gif, .mp4, .png strip)")
     r.add_argument("--scenario", default="train", help="shipped name or YAML path")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=argtypes.seed, default=0, help="the episode's seed")
     r.add_argument("--policy", default="goal_seeker",
                    help=f"{POLICY_SPEC}; several, comma-separated, side by side")
-    r.add_argument("--out", default="episode.gif")
-    r.add_argument("--fps", type=int, default=10)
-    r.add_argument("--max-steps", type=int, default=None)
+    r.add_argument("--out", type=argtypes.out_file(*VIDEO_SUFFIXES), default="episode.gif",
+                   help=".gif, .mp4 (heightnav[video]) or .png (a strip of frames)")
+    r.add_argument("--fps", type=argtypes.positive, default=10, help="frames per second")
+    r.add_argument("--max-steps", type=argtypes.positive, default=None,
+                   help="stop after this many steps (default: the scenario's time limit)")
     r.add_argument("--set", nargs="*", default=None, metavar="SECTION.FIELD=VALUE",
                    help="scenario overrides, e.g. humans.count_max=12")
     r.set_defaults(func=_cmd_render)
@@ -432,12 +447,12 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--outcome", default="all",
                    choices=["all", "success", "failure", "collision", "timeout"],
                    help="keep only these episodes")
-    v.add_argument("--limit", type=int, default=50,
+    v.add_argument("--limit", type=argtypes.positive, default=50,
                    help="with a results JSON: at most this many episodes per scenario")
     v.add_argument("--set", nargs="*", default=None, metavar="SECTION.FIELD=VALUE",
                    help="scenario overrides (with --policy)")
     v.add_argument("--title", default="heightnav episodes")
-    v.add_argument("--out", default="episodes.html")
+    v.add_argument("--out", type=argtypes.out_file(".html"), default="episodes.html")
     v.set_defaults(func=_cmd_view)
 
     t = sub.add_parser("train", help="train a network with recurrent PPO")
@@ -462,28 +477,37 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--policy", default=None, help=POLICY_SPEC)
     e.add_argument("--checkpoints", default=None, metavar="RUN_DIR",
                    help="pick the best of the run's last checkpoints (validation seeds)")
-    e.add_argument("--last", type=int, default=5, help="with --checkpoints: how many")
+    e.add_argument("--last", type=argtypes.positive, default=5,
+                   help="with --checkpoints: how many")
     e.add_argument("--select", default="success", choices=["success", "return"])
-    e.add_argument("--select-episodes", type=int, default=200)
+    e.add_argument("--select-episodes", type=argtypes.positive, default=200)
     e.add_argument("--save-failures", default=None, metavar="DIR",
                    help="render failed episodes into DIR: a GIF each and one viewer page "
                         "(failures.html)")
-    e.add_argument("--max-failures", type=int, default=20, help="per scenario")
+    e.add_argument("--max-failures", type=argtypes.positive, default=20, help="per scenario")
     e.add_argument("--scenario", default="train",
                    help="scenario name or YAML path, several comma-separated, 'all' (Table "
                         "II's five) or 'generalization' (other crowds, recorded people)")
-    e.add_argument("--episodes", type=int, default=500)
-    e.add_argument("--seed-offset", type=int, default=0,
+    e.add_argument("--episodes", type=argtypes.positive, default=500,
+                   help="test episodes per scenario")
+    e.add_argument("--seed-offset", type=argtypes.integer(0), default=0,
                    help="test seeds are TEST_SEED_BASE + offset + k (never used in training)")
-    e.add_argument("--num-envs", type=int, default=50, help="episodes run in parallel")
-    e.add_argument("--threads", type=int, default=None,
+    e.add_argument("--num-envs", type=argtypes.positive, default=50,
+                   help="episodes run in parallel")
+    e.add_argument("--threads", type=argtypes.positive, default=None,
                    help="torch threads (default heightnav.rl.hardware.EVAL_THREADS = 1: "
                         "with a training beside it, 2 threads ran 40x slower on 2 cores)")
-    e.add_argument("--json", default=None, help="write metrics + per-episode records")
+    e.add_argument("--json", type=argtypes.out_file(".json"), default=None,
+                   help="write metrics + per-episode records")
     e.add_argument("--name", default=None,
                    help="the results' name in reports (default: the JSON file's name)")
-    e.add_argument("--csv", default=None, help="write per-episode records")
+    e.add_argument("--csv", type=argtypes.out_file(".csv"), default=None,
+                   help="write per-episode records")
     e.add_argument("--no-progress", action="store_true")
+    e.add_argument("--allow-fallbacks", action="store_true",
+                   help="evaluate a scenario even when over 1%% of its test episodes "
+                        "cannot be generated as written (start/goal or crowd placement "
+                        "fell back); the summary counts them")
     e.add_argument("--device", default="cpu", choices=["auto", "cpu", "cuda"],
                    help="where a network runs (the simulator is on the CPU)")
     e.set_defaults(func=_cmd_eval)

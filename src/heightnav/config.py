@@ -646,9 +646,13 @@ def read_yaml_mapping(path: Path, what: str, expected: str = "a mapping") -> dic
     if not path.exists():
         raise ConfigError(f"{what} {str(path)!r}: does not exist")
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise ConfigError(f"{what} {str(path)!r}: invalid YAML: {err}") from None
+    if data is None or data == {}:
+        # an empty file would silently be the defaults, which is rarely what was meant
+        raise ConfigError(f"{what} {str(path)!r}: is empty; write the settings that "
+                          "differ from the defaults (a shipped name gives those)")
     if not isinstance(data, dict):
         raise ConfigError(f"{what} {str(path)!r}: expected {expected} at the top level, "
                           f"got {type(data).__name__}")

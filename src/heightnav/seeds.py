@@ -8,6 +8,9 @@ apart, so test numbers never come from an episode a run trained or was selected 
 # episodes from [s * TRAIN_SEED_STRIDE, (s + 1) * TRAIN_SEED_STRIDE) (s < 1000), the
 # evaluation during training from VALIDATION_SEED_BASE + k, and tests (heightnav eval)
 # from TEST_SEED_BASE + offset + k.
+SEED_LIMIT = 2**63
+"""Episode seeds lie in [0, 2**63): int64, and env b of a batch gets seed + b, so the
+last env's seed must lie there too (never wrapped into another env's episode)."""
 TRAIN_SEED_STRIDE = 1_000_000_000
 VALIDATION_SEED_BASE = 1_000_000_000_000
 TEST_SEED_BASE = 2_000_000_000_000

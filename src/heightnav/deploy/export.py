@@ -29,8 +29,8 @@ def height_arrays(net: Any, scenario: dict[str, Any] | None = None
     from ..policies.height import PADDING_VALUE, HeightNet
 
     if not isinstance(net, HeightNet):
-        raise TypeError(f"export supports HEIGHT networks (and ablations), not "
-                        f"{type(net).__name__}")
+        raise ValueError(f"the NumPy runtime runs HEIGHT networks and their ablations, "
+                         f"not {type(net).__name__}: export it with --format onnx or pt2")
     sd = {k: v.detach().float().numpy().copy() for k, v in net.state_dict().items()}
     meta = {
         "format": EXPORT_FORMAT,

@@ -75,22 +75,63 @@ def check_writable(path: str | Path) -> None:
         raise PermissionError(f"{path}: not writable")
 
 
+FALLBACK_LIMIT = 0.01
+"""Largest share of a scenario's test episodes that may start from a severe placement
+fallback (:data:`~heightnav.eval.metrics.SEVERE_FALLBACKS`) before eval refuses to run
+it without ``allow_fallbacks``: beyond it the numbers describe another world."""
+
+
+def check_placements(cfg: Any, seeds: np.ndarray, allow: bool = False) -> dict[str, int]:
+    """Generate the worlds of ``seeds`` (resets only, no step) and count the episodes
+    whose generation fell back; more than :data:`FALLBACK_LIMIT` of them with a severe
+    fallback is refused unless ``allow``. Returns fallback name -> episodes."""
+    from ..sim.env import BatchedNavEnv
+    from ..sim.state import FALLBACK_NAMES
+    from .metrics import SEVERE_FALLBACKS
+
+    batch = int(min(len(seeds), 256))
+    env = BatchedNavEnv(cfg, batch, autoreset=False)
+    taken = np.zeros(len(FALLBACK_NAMES), np.int64)
+    severe = 0
+    cols = [FALLBACK_NAMES.index(k) for k in SEVERE_FALLBACKS]
+    for start in range(0, len(seeds), batch):
+        chunk = np.asarray(seeds[start:start + batch], np.int64)
+        padded = np.concatenate([chunk, chunk[-1] + 1 + np.arange(batch - len(chunk))])
+        env.reset(seeds=padded)
+        fb = env.state.fallbacks[:len(chunk)] > 0
+        taken += fb.sum(axis=0)
+        severe += int(fb[:, cols].any(axis=1).sum())
+    counts = {name: int(n) for name, n in zip(FALLBACK_NAMES, taken, strict=True) if n}
+    if severe > FALLBACK_LIMIT * len(seeds) and not allow:
+        kinds = ", ".join(f"{k} in {counts[k]}" for k in SEVERE_FALLBACKS if k in counts)
+        raise ValueError(
+            f"scenario {cfg.name!r}: {severe} of {len(seeds)} test episodes could not be "
+            f"generated as written ({kinds}): its start/goal regions, obstacles or crowd "
+            "do not fit the arena, so success would describe another world. Fix the "
+            f"scenario, or pass --allow-fallbacks to evaluate it anyway (limit: "
+            f"{FALLBACK_LIMIT:.0%} of the episodes)")
+    return counts
+
+
 def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 500,
              seed_offset: int = 0, num_envs: int = 50, progress: bool = True,
              on_scenario=None, device: str = "cpu",
-             threads: int | None = EVAL_THREADS) -> dict[str, Any]:
+             threads: int | None = EVAL_THREADS, allow_fallbacks: bool = False
+             ) -> dict[str, Any]:
     """Metrics per scenario plus per-episode records; ``on_scenario(results)`` is called
     after each finished scenario (e.g. to write partial results). ``device`` (cpu, cuda,
     auto) is where a network runs; planners and the simulator run on the CPU.
     ``threads``: torch threads while it runs (:data:`~heightnav.rl.hardware.EVAL_THREADS`;
-    None keeps torch's setting)."""
+    None keeps torch's setting). Every scenario's worlds are generated first and one
+    whose test episodes often fall back to a default placement is refused
+    (:func:`check_placements`) unless ``allow_fallbacks``."""
     with torch_threads(threads):
         return _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress,
-                         on_scenario, device)
+                         on_scenario, device, allow_fallbacks)
 
 
 def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_scenario,
-              device) -> dict[str, Any]:
+              device, allow_fallbacks=False) -> dict[str, Any]:
     dev = resolve_device(device)
     if isinstance(scenarios, str):
         scenarios = scenario_list(scenarios)
@@ -106,7 +147,12 @@ def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_s
     for name in scenarios:
         if name not in scenario_names() and not Path(name).exists():
             raise FileNotFoundError(f"scenario {name!r}: not shipped and no such file")
-        pol, cfg, label = _build(policy, name)
+    built = {}
+    for name in scenarios:  # every scenario's worlds checked before any episode runs
+        built[name] = _build(policy, name)
+        check_placements(built[name][1], seeds, allow_fallbacks)
+    for name in scenarios:
+        pol, cfg, label = built.pop(name)
         if isinstance(pol, torch.nn.Module):
             pol = pol.to(dev)
         bar = None
@@ -258,4 +304,12 @@ def format_summary(results: dict[str, Any]) -> str:
             f"{s['human_collision_rate']:6.3f} {s['obstacle_collision_rate']:6.3f} "
             f"{s['wall_collision_rate']:6.3f} {s['timeout_rate']:8.3f} {s['nav_time']:9.2f} "
             f"{s['path_length']:6.2f}")
+    from .metrics import SEVERE_FALLBACKS
+
+    for name, s in results["scenarios"].items():
+        severe = {k: n for k, n in (s.get("fallback_episodes") or {}).items()
+                  if k in SEVERE_FALLBACKS}
+        if severe:
+            lines.append(f"warning: {name}: episodes generated with a fallback placement: "
+                         + ", ".join(f"{k} {n} of {s['episodes']}" for k, n in severe.items()))
     return "\n".join(lines)

@@ -69,7 +69,32 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     out["min_human_dist"], out["min_human_dist_sem"] = mean_and_sem(dists)
     spl = [spl_term(r) for r in records if "start_goal_dist" in r or "shortest_path" in r]
     out["spl"], out["spl_sem"] = mean_and_sem(spl)
+    out["fallback_episodes"] = fallback_episodes(records)
     return out
+
+
+SEVERE_FALLBACKS = ("robot_placement_failed", "robot_rule_dropped", "obstacles_dropped",
+                    "humans_dropped")
+"""World-generation fallbacks after which an episode is not the scenario as written: the
+robot's start/goal put on the default line, its crossing rule dropped, obstacles or
+humans left out. (A halved obstacle gap or a mirrored human goal is a relaxation of the
+same world.)"""
+
+
+def fallback_episodes(records: Iterable[dict[str, Any]]) -> dict[str, int]:
+    """Fallback name -> episodes in which world generation took it (only those taken)."""
+    counts: dict[str, int] = {}
+    for r in records:
+        for name, times in (r.get("fallbacks") or {}).items():
+            if times:
+                counts[name] = counts.get(name, 0) + 1
+    return counts
+
+
+def severe_fallback_episodes(records: Iterable[dict[str, Any]]) -> int:
+    """Episodes with at least one :data:`SEVERE_FALLBACKS` fallback."""
+    return sum(1 for r in records
+               if any((r.get("fallbacks") or {}).get(k) for k in SEVERE_FALLBACKS))
 
 
 def spl_term(record: dict[str, Any]) -> float:

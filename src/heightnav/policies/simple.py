@@ -46,7 +46,7 @@ class GoalSeeker:
         h_ang = np.arctan2(np.sin(h_ang), np.cos(h_ang))
         h_dist = np.hypot(hum[..., 0], hum[..., 1]) - self.radius - self.human_radius
         blocking = mask & (np.abs(h_ang) < np.radians(40))
-        front = np.minimum(front, np.where(blocking, h_dist, np.inf).min(axis=1))
+        front = np.minimum(front, np.where(blocking, h_dist, np.inf).min(axis=1, initial=np.inf))
         # left/right free space decides which way to dodge
         left = pc[:, (ang > 0.2) & (ang < 1.4)].mean(axis=1)
         right = pc[:, (ang < -0.2) & (ang > -1.4)].mean(axis=1)

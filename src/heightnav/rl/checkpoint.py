@@ -80,14 +80,37 @@ def network_from_checkpoint(data: dict[str, Any], path: str | Path = "<memory>")
     from ..config import ScenarioConfig
     from ..policies import make
 
-    cfg = data["config"]
-    scenario = ScenarioConfig.from_dict(data["scenario"])
-    net = make(cfg["policy"], scenario=scenario, **cfg.get("policy_kwargs", {}))
+    name = f"checkpoint {str(path)!r}"
+    missing = [k for k in ("config", "scenario", "model") if k not in data]
+    cfg = data.get("config")
+    if not missing and not (isinstance(cfg, dict) and isinstance(cfg.get("policy"), str)):
+        missing = ["config.policy"]
+    if missing:
+        raise CheckpointError(f"{name}: not a heightnav policy checkpoint (no "
+                              f"{', '.join(missing)})")
+    kwargs = cfg.get("policy_kwargs") or {}
+    if not isinstance(kwargs, dict) or not isinstance(data["model"], dict):
+        raise CheckpointError(f"{name}: config.policy_kwargs and model must be mappings")
+    try:
+        scenario = ScenarioConfig.from_dict(data["scenario"])
+        net = make(cfg["policy"], scenario=scenario, **kwargs)
+    except (TypeError, ValueError, KeyError) as err:
+        # a network the stored settings cannot build (renamed argument, other version)
+        raise CheckpointError(f"{name}: its network {cfg['policy']!r} with "
+                              f"policy_kwargs {kwargs} cannot be built here: "
+                              f"{type(err).__name__}: {err}") from None
     try:
         net.load_state_dict(data["model"])
-    except RuntimeError as err:
-        raise CheckpointError(f"checkpoint {str(path)!r}: weights do not fit the "
-                              f"{cfg['policy']!r} network: {err}") from None
+    except (RuntimeError, TypeError, KeyError, AttributeError) as err:
+        raise CheckpointError(f"{name}: weights do not fit the {cfg['policy']!r} "
+                              f"network: {str(err)[:500]}") from None
+    bad = [k for k, v in net.state_dict().items()
+           if v.is_floating_point() and not bool(v.isfinite().all())]
+    if bad:
+        # a diverged training run: every action from it would be argmax(NaN)
+        raise CheckpointError(f"{name}: weights hold NaN or inf ({', '.join(bad[:3])}"
+                              f"{', ...' if len(bad) > 3 else ''}); the training diverged "
+                              "before this checkpoint: use an earlier one")
     return net.eval(), scenario
 
 

@@ -24,6 +24,7 @@ from numba import njit
 from .._numba_cache import notice_first_compile
 from ..config import ScenarioConfig, load_scenario
 from ..maps.layout import MapLayout
+from ..seeds import SEED_LIMIT
 from .actions import N_ACTIONS
 from .dynamics import step_dynamics
 from .geometry import ray_table
@@ -131,6 +132,12 @@ def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], 
     return shapes
 
 
+def _check_seed_range(low: int, high: int, what: str) -> None:
+    if low < 0 or high >= SEED_LIMIT:
+        raise ValueError(f"{what}: episode seeds must lie in [0, 2**63) (env b of a "
+                         f"batch gets seed + b), got {low} .. {high}")
+
+
 def reset_arrays(num_envs: int, mask: Any, seeds: Any) -> tuple[np.ndarray, np.ndarray]:
     """``reset_envs``'s mask and seeds as arrays, each of shape (num_envs,) or refused."""
     mask = np.asarray(mask, np.bool_)
@@ -202,13 +209,19 @@ class BatchedNavEnv:
         """Start a new episode in every env; returns (obs, info)."""
         b = self.num_envs
         if seeds is not None:
-            seeds = np.asarray(seeds, dtype=np.int64)
-            if seeds.shape != (b,):
-                raise ValueError(f"seeds must have shape ({b},), got {seeds.shape}")
+            given = [int(s) for s in np.asarray(seeds).reshape(-1)] \
+                if np.asarray(seeds).dtype.kind in "iuO" else None
+            if given is None or np.asarray(seeds).shape != (b,):
+                raise ValueError(f"seeds must be {b} integers, got "
+                                 f"{np.asarray(seeds).dtype} of shape {np.shape(seeds)}")
+            _check_seed_range(min(given), max(given), "seeds")
+            seeds = np.asarray(given, dtype=np.int64)
             self._next_seed = int(seeds.max()) + 1
         else:
             if seed is None:
                 seed = int(np.random.SeedSequence().generate_state(1, np.uint32)[0])
+            # env b gets seed + b: the last one must be a seed too (int64 would wrap)
+            _check_seed_range(int(seed), int(seed) + b - 1, f"seed={seed} with {b} envs")
             seeds = np.arange(b, dtype=np.int64) + int(seed)
             self._next_seed = int(seed) + b
         self._reset_masked(np.ones(b, np.bool_), seeds)

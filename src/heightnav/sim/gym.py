@@ -28,7 +28,10 @@ def _observation_space(env) -> spaces.Dict:
     out = {}
     for key, (shape, dtype) in env.obs_shapes.items():
         if dtype == np.bool_:
-            out[key] = spaces.MultiBinary(shape)
+            # a world without humans has an empty mask, which MultiBinary cannot hold:
+            # the same int8 0/1 values as a Box
+            out[key] = spaces.MultiBinary(shape) if all(shape) else \
+                spaces.Box(0, 1, shape=shape, dtype=np.int8)
             continue
         if key == "robot":
             low = np.array([-half, -half, -half, -half, -np.pi, -cfg.robot.max_speed,
