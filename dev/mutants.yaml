@@ -257,3 +257,28 @@
   find: "if spec.get(\"eval\") and not stop:"
   replace: "if False:"
   tests: [tests/test_sweep.py]
+- id: orca-neighbour-range-not-shrunk
+  file: src/heightnav/sim/orca.py
+  find: "range_sq = nb_dist[n_nb - 1]"
+  replace: "range_sq = range_sq"
+  tests: [tests/test_orca.py]
+- id: stale-obstacle-circles
+  file: src/heightnav/sim/sensors.py
+  find: "    while c < cap and out_mask[c]:\n        out[c, 0] = 0.0\n        out[c, 1] = 0.0\n        out_mask[c] = False\n        c += 1"
+  replace: "    while c < cap and out_mask[c]:\n        out[c, 0] = 0.0\n        out[c, 1] = 0.0\n        c += 1"
+  tests: [tests/test_env.py]
+- id: humans-spawn-one-radius-apart
+  file: src/heightnav/sim/world.py
+  find: "(S.pos[b, j, 1] - y) ** 2 < (2 * hr + _CLEAR) ** 2:"
+  replace: "(S.pos[b, j, 1] - y) ** 2 < (hr + _CLEAR) ** 2:"
+  tests: [tests/test_env.py]
+- id: detection-range-min-ignored
+  file: src/heightnav/sim/sensors.py
+  find: "if d < P.detect_min or d > P.detect_max:"
+  replace: "if d > P.detect_max:"
+  tests: [tests/test_env.py]
+- id: free-goal-upper-half-only
+  file: src/heightnav/sim/world.py
+  find: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, -math.pi, math.pi)"
+  replace: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, 0.0, math.pi)"
+  tests: [tests/test_env.py]

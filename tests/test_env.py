@@ -80,7 +80,7 @@ DETECTION_CASES = {
     # the paper's sensor: 180 rays, 360 degrees, occlusion by the first scan-ray hit
     "default": {},
     # a narrow field of view with a range window (its bearing must wrap at +-pi)
-    "fov_range": {"sensors.detection_fov": 120.0, "sensors.detection_range_min": 1.0,
+    "fov_range": {"sensors.detection_fov": 120.0, "sensors.detection_range_min": 2.0,
                   "sensors.detection_range_max": 5.0},
     # a coarse scan with the centre-ray rule: humans between rays must still be seen
     "coarse_center_ray": {"sensors.num_rays": 12, "sensors.detection_center_ray": True},
@@ -100,8 +100,10 @@ def test_observation_matches_an_independent_numpy_computation(case):
     sc, s = env.cfg.sensors, env.state
     H, hr, half = env.max_humans, env.cfg.humans.radius, env.cfg.world.arena_size / 2
     rng = np.random.default_rng(0)
-    counts = {"detected": 0, "hidden": 0, "wrapped": 0, "between_rays": 0}
-    for _ in range(12):
+    counts = {"detected": 0, "hidden": 0, "wrapped": 0, "between_rays": 0, "too_close": 0}
+    # the range window's near side needs humans near the robot: they come there as the
+    # crowd crosses the circle, later in the episode
+    for _ in range(40 if case == "fov_range" else 12):
         for b in range(env.num_envs):
             if not _robot_free(s, b, H, hr):
                 continue
@@ -127,6 +129,13 @@ def test_observation_matches_an_independent_numpy_computation(case):
                                        atol=1e-5)
             counts["detected"] += len(want)
             counts["hidden"] += len(idx) - len(want)
+            for i in idx:  # inside the field of view but nearer than the range window
+                rel = s.pos[b, i] - pose[:2]
+                bearing = math.remainder(math.atan2(rel[1], rel[0]) - pose[2], 2 * math.pi)
+                if np.linalg.norm(rel) < sc.detection_range_min and \
+                        abs(math.degrees(bearing)) < sc.detection_fov / 2:
+                    assert int(i) not in got, (b, int(i))
+                    counts["too_close"] += 1
             for i in want:
                 raw = math.atan2(*(s.pos[b, i] - pose[:2])[::-1]) - pose[2]
                 counts["wrapped"] += abs(raw) > math.pi
@@ -140,6 +149,8 @@ def test_observation_matches_an_independent_numpy_computation(case):
         assert counts["hidden"] > 20, counts
     if case == "coarse_center_ray":
         assert counts["between_rays"] > 20, counts
+    if case == "fov_range":  # the near side of the range window was met, and held
+        assert counts["too_close"] > 5, counts
 
 
 def test_a_visible_human_between_two_rays_of_a_coarse_scan_is_detected():
@@ -521,3 +532,91 @@ def test_seeds_outside_the_int64_range_are_refused_not_wrapped():
             env.reset(**kwargs)
     with pytest.raises(ValueError, match="must be 4 integers"):
         env.reset(seeds=[0.5, 1, 2, 3])
+
+
+def test_a_first_kernel_call_that_compiles_is_announced(capsys, monkeypatch):
+    """A first reset or step still running after COMPILE_NOTICE_AFTER_S is numba
+    compiling a kernel set: it is said on stderr; a quick call says nothing."""
+    import time
+
+    from heightnav import _numba_cache
+
+    monkeypatch.setattr(_numba_cache, "COMPILE_NOTICE_AFTER_S", 0.05)
+    with _numba_cache.compile_notice("scenario 'slow'"):
+        time.sleep(0.5)
+    assert "compiling the simulator's kernels for scenario 'slow'" in capsys.readouterr().err
+    with _numba_cache.compile_notice("scenario 'quick'"):
+        pass
+    time.sleep(0.2)
+    assert capsys.readouterr().err == ""
+    env = BatchedNavEnv("train", 2)
+    assert env._first_calls == {"reset": True, "step": True}
+    env.reset(seed=0)
+    env.step(np.zeros(2, np.int64))
+    assert env._first_calls == {"reset": False, "step": False}  # later calls: no timer
+
+
+def test_obstacle_circles_of_a_previous_world_never_linger():
+    """Resetting into a world with fewer obstacle circles than the last one leaves no
+    stale circle masked in: the mask holds exactly this world's circles and the slots
+    after them are zero. The decreasing case must occur."""
+    env = BatchedNavEnv("more_constrained", num_envs=1, overrides={
+        "sensors.obstacle_circles": True}, autoreset=False)
+    before, fewer = None, 0
+    for seed in range(40):
+        obs, _ = env.reset(seed=seed)
+        n = int(env.state.n_circle_world[0])
+        mask = obs["obstacle_circle_mask"][0]
+        assert mask.sum() == n and mask[:n].all()
+        assert not obs["obstacle_circles"][0, n:].any()
+        if before is not None and n < before:
+            fewer += 1
+        before = n
+    assert fewer >= 5, fewer
+
+
+@pytest.mark.parametrize("scenario", ["more_crowded", "train"])
+def test_humans_are_spawned_apart_by_two_radii_and_the_clearance(scenario):
+    """Every pair of humans of every generated world starts at least 2 x radius +
+    the placement margin apart; the closest pairs come near that bound, so the rule is
+    what keeps them apart (not a sparse crowd)."""
+    from heightnav.sim.world import _CLEAR
+
+    env = BatchedNavEnv(scenario, num_envs=64, autoreset=False)
+    bound = 2 * env.cfg.humans.radius + _CLEAR
+    closest, pairs = np.inf, 0
+    for seed in range(0, 64 * 6, 64):
+        env.reset(seed=seed)
+        s = env.state
+        for b in range(env.num_envs):
+            p = s.pos[b, :env.max_humans][s.active[b, :env.max_humans]]
+            d = np.linalg.norm(p[:, None] - p[None], axis=2)[np.triu_indices(len(p), 1)]
+            if d.size:
+                assert d.min() >= bound - 1e-9, (seed + b, d.min(), bound)
+                closest = min(closest, d.min())
+                pairs += d.size
+    assert pairs > 1000 and closest < bound + 0.05, (pairs, closest)
+
+
+def test_without_a_start_goal_box_the_goal_is_any_direction_at_the_set_distance():
+    """robot.start_goal_box: 0: the goal lies at a distance in [goal_dist_min,
+    goal_dist_max] from the start, in a random direction: bearings in all four
+    quadrants, distances spread across the range."""
+    env = BatchedNavEnv("train", num_envs=64, overrides={"robot.start_goal_box": 0.0},
+                        autoreset=False)
+    r = env.cfg.robot
+    dist, quadrants = [], set()
+    for seed in range(0, 64 * 4, 64):
+        env.reset(seed=seed)
+        placed = env.state.fallbacks[:, FALLBACK_NAMES.index("robot_placement_failed")] == 0
+        start, goal = env.state.pos[:, -1], env.state.goal[:, -1]
+        d = (goal - start)[placed]
+        dist += list(np.linalg.norm(d, axis=1))
+        quadrants |= {(bool(x > 0), bool(y > 0)) for x, y in d}
+    dist = np.array(dist)
+    assert len(dist) > 200
+    assert dist.min() >= r.goal_dist_min - 1e-9 and dist.max() <= r.goal_dist_max + 1e-9
+    assert len(quadrants) == 4, quadrants
+    if r.goal_dist_max > r.goal_dist_min:
+        span = r.goal_dist_max - r.goal_dist_min
+        assert dist.max() - dist.min() > 0.5 * span, (dist.min(), dist.max())

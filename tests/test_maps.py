@@ -122,3 +122,65 @@ def test_a_map_with_no_free_cell_is_refused(tmp_path):
     path.write_text(path.read_text().replace("negate: 0", "negate: 1"))
     grid = load_map(path)  # a hallway inverted still has free cells: loads
     assert grid.occupied.any() and not grid.occupied.all()
+
+
+def test_a_huge_map_is_refused_from_its_header_and_a_speckled_one_by_its_cover(tmp_path):
+    """Beyond MAX_MAP_CELLS the image is refused before its pixels are decoded, with how
+    to downsample; a map whose cover needs more than MAX_MAP_RECTS rectangles is refused
+    with what to do; both in bounded time."""
+    import time
+
+    import imageio.v3 as iio
+
+    from heightnav.maps import io
+
+    side = 5001  # 25,010,001 cells: one row over the limit
+    big = tmp_path / "big.pgm"
+    iio.imwrite(big, np.full((side, side), 254, np.uint8), plugin="pillow")
+    (tmp_path / "big.yaml").write_text("image: big.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    t0 = time.monotonic()
+    with pytest.raises(io.MapError, match=r"25,010,001 cells.*downsample"):
+        io.load_map(tmp_path / "big.yaml")
+    assert time.monotonic() - t0 < 5
+    specks = np.zeros((300, 300), bool)
+    specks[::2, ::2] = True  # 22,500 isolated cells: one rectangle each
+    grid = io.OccupancyMap(specks, 0.05, (0.0, 0.0))
+    t0 = time.monotonic()
+    with pytest.raises(io.MapError, match="more than 20000 rectangles.*min_blob_cells"):
+        io.occupancy_to_rects(grid)
+    assert time.monotonic() - t0 < 10
+    assert io.clean_occupancy(specks, 2).sum() == 0  # what min_blob_cells would do
+
+
+def test_clean_occupancy_equals_a_flood_fill_on_random_grids():
+    from heightnav.maps.io import clean_occupancy
+
+    def flood_fill(occ, min_cells):
+        out, seen = occ.copy(), np.zeros_like(occ)
+        rows, cols = occ.shape
+        for r0, c0 in zip(*np.nonzero(occ), strict=True):
+            if seen[r0, c0]:
+                continue
+            blob, stack = [], [(r0, c0)]
+            seen[r0, c0] = True
+            while stack:
+                r, c = stack.pop()
+                blob.append((r, c))
+                for dr in (-1, 0, 1):
+                    for dc in (-1, 0, 1):
+                        nr, nc = r + dr, c + dc
+                        if 0 <= nr < rows and 0 <= nc < cols and occ[nr, nc] \
+                                and not seen[nr, nc]:
+                            seen[nr, nc] = True
+                            stack.append((nr, nc))
+            if len(blob) < min_cells:
+                for r, c in blob:
+                    out[r, c] = False
+        return out
+
+    rng = np.random.default_rng(3)
+    for k in range(20):
+        occ = rng.random((rng.integers(1, 40), rng.integers(1, 40))) < rng.uniform(0.05, 0.6)
+        for min_cells in (1, 2, 5, 12):
+            np.testing.assert_array_equal(clean_occupancy(occ, min_cells),
+                                          flood_fill(occ, min_cells), err_msg=f"{k} {min_cells}")

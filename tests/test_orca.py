@@ -148,3 +148,50 @@ def test_input_validation():
     with pytest.raises(ValueError, match="ignore must have shape"):
         orca_velocities(np.eye(2), z, z, np.ones(2) * 0.1, np.ones(2), [],
                         ignore=np.zeros((3, 3), bool))
+
+
+def _dense_crowd(rng, n=20, spread=3.0, radius=0.15):
+    pos = []
+    while len(pos) < n:
+        p = rng.uniform(-spread / 2, spread / 2, 2)
+        if all(np.linalg.norm(p - q) > 2 * radius + 0.05 for q in pos):
+            pos.append(p)
+    pos = np.array(pos)
+    return pos, rng.normal(0, 0.3, pos.shape), -pos + rng.normal(0, 0.3, pos.shape)
+
+
+def test_only_the_k_nearest_neighbours_constrain_an_agent_in_a_dense_crowd():
+    """20 agents within 3 m, max_neighbors 3: each agent reacts to its 3 nearest only.
+    Against RVO2 with the same cap, and against our own run that masks out all but the 3
+    nearest; and the cap must matter here (with 19 neighbours the velocities differ),
+    or the test would not reach the rule."""
+    rng = np.random.default_rng(5)
+    k, checked, capped_mattered = 3, 0, 0
+    for _ in range(10):
+        pos, vel, goals = _dense_crowd(rng)
+        n = len(pos)
+        radii, speeds = np.full(n, 0.15), np.full(n, 0.5)
+        pref = _pref(goals, pos, speeds)
+        capped = orca_velocities(pos, vel, pref, radii, speeds, [], time_step=TIME_STEP,
+                                 max_neighbors=k)
+        every = orca_velocities(pos, vel, pref, radii, speeds, [], time_step=TIME_STEP,
+                                max_neighbors=n - 1)
+        dist = np.linalg.norm(pos[:, None] - pos[None], axis=2)
+        np.fill_diagonal(dist, np.inf)
+        nearest = np.argsort(dist, axis=1)[:, :k]
+        ignore = np.ones((n, n), bool)
+        np.put_along_axis(ignore, nearest, False, axis=1)
+        masked = orca_velocities(pos, vel, pref, radii, speeds, [], time_step=TIME_STEP,
+                                 max_neighbors=n - 1, ignore=ignore)
+        np.testing.assert_allclose(capped, masked, atol=1e-9)
+        sim = pyrvo.RVOSimulator()
+        sim.set_time_step(TIME_STEP)
+        for i in range(n):
+            sim.add_agent(tuple(pos[i]), 10.0, k, 5.0, 5.0, 0.15, 0.5, tuple(vel[i]))
+            sim.set_agent_pref_velocity(i, tuple(pref[i]))
+        sim.do_step()
+        ref = np.array([sim.get_agent_velocity(i).to_tuple() for i in range(n)])
+        assert np.mean(np.linalg.norm(capped - ref, axis=1) < 1e-3) >= 0.95
+        checked += n
+        capped_mattered += int(np.sum(np.linalg.norm(capped - every, axis=1) > 1e-3))
+    assert checked == 200 and capped_mattered >= 20, capped_mattered

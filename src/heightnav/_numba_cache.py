@@ -15,8 +15,10 @@ module first.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import numba
@@ -52,17 +54,28 @@ def configure() -> Path:
 
 
 CACHE_DIR = configure()
-FIRST_RUN = not any(CACHE_DIR.iterdir()) if CACHE_DIR.is_dir() else True
-"""No kernel of this code is cached yet: the first simulator call compiles (~40 s)."""
-_told = False
+COMPILE_NOTICE_AFTER_S = 2.0
+"""A first kernel call still running after this long is compiling: it is announced."""
 
 
-def notice_first_compile() -> None:
-    """Say once, on stderr, why the first run is silent for a while."""
-    global _told
-    if FIRST_RUN and not _told:
-        import sys
+@contextlib.contextmanager
+def compile_notice(what: str) -> Iterator[None]:
+    """Around a first call of the simulator's kernels for a kind of world: if it is still
+    running after :data:`COMPILE_NOTICE_AFTER_S`, numba is compiling a kernel set this
+    machine has not cached (a new version, a map scenario's read-only arrays, another
+    observation mode): say so on stderr, once per call, instead of a silent minute."""
+    import sys
+    import threading
 
-        print("heightnav: compiling the simulator's kernels (first run of this version "
-              "only, about a minute)...", file=sys.stderr, flush=True)
-        _told = True
+    def say() -> None:
+        print(f"heightnav: compiling the simulator's kernels for {what} (once for each "
+              "kind of world; cached afterwards; a minute or two)...", file=sys.stderr,
+              flush=True)
+
+    timer = threading.Timer(COMPILE_NOTICE_AFTER_S, say)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()

@@ -7,13 +7,14 @@ nav2_map_server / map_saver. :func:`load_map` reads it into an occupancy grid;
 :func:`occupancy_to_rects` covers the occupied cells exactly with non-overlapping
 axis-aligned rectangles, the obstacle form the simulator's collision test, raycaster and
 ORCA polygons use (``(cx, cy, half_w, half_h, angle)`` rows). This module lives beside
-the map data and depends on numpy, yaml and imageio only; the layout of map-based
+the map data and depends on numpy, scipy, yaml and imageio only; the layout of map-based
 scenarios in the simulator frame is :mod:`heightnav.maps.layout`.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +24,13 @@ import yaml
 
 class MapError(ValueError):
     """A map file is missing, malformed or inconsistent; the message says which field."""
+
+
+MAX_MAP_CELLS = 25_000_000
+"""Largest map image read (cells): 5000 x 5000, 250 m square at 0.05 m per cell."""
+MAX_MAP_RECTS = 20_000
+"""Most rectangles a map's obstacles may need (the simulator tests each every step)."""
+_ANNOUNCE_CELLS = 4_000_000
 
 
 @dataclass
@@ -87,6 +95,12 @@ def load_map(path: str | Path) -> OccupancyMap:
     image = path.parent / meta["image"]
     if not image.is_file():
         raise MapError(f"{name}: image {str(image)!r} does not exist")
+    cells = _image_cells(image)
+    if cells is not None and cells > MAX_MAP_CELLS:
+        raise MapError(f"{name}: image {str(image)!r} has {cells:,} cells, more than "
+                       f"{MAX_MAP_CELLS:,} (5000 x 5000): downsample it to a coarser "
+                       "resolution, e.g. half the cells each way with resolution x 2 "
+                       "(ImageMagick: convert in.pgm -sample 50% out.pgm)")
     try:
         # Pillow reads every image kind map_server does (PGM, PNG, BMP, ...); naming it
         # keeps imageio from trying its deprecated plugins on a damaged file
@@ -115,6 +129,18 @@ def load_map(path: str | Path) -> OccupancyMap:
                         (float(origin[0]), float(origin[1])))
 
 
+def _image_cells(image: Path) -> int | None:
+    """Width x height from the image's header, before its pixels are decoded (None if
+    Pillow cannot tell: the full read then says what is wrong)."""
+    try:
+        from PIL import Image
+
+        with Image.open(image) as img:
+            return int(img.size[0]) * int(img.size[1])
+    except Exception:  # noqa: BLE001 - any unreadable header is reported by the read
+        return None
+
+
 def _finite_number(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and \
         math.isfinite(value)
@@ -122,27 +148,15 @@ def _finite_number(value: object) -> bool:
 
 def clean_occupancy(occupied: np.ndarray, min_cells: int) -> np.ndarray:
     """Drop occupied blobs (8-connected) with fewer than ``min_cells`` cells."""
-    out = occupied.copy()
-    seen = np.zeros_like(out)
-    rows, cols = out.shape
-    for r0, c0 in zip(*np.nonzero(out), strict=True):
-        if seen[r0, c0]:
-            continue
-        blob, stack = [], [(r0, c0)]
-        seen[r0, c0] = True
-        while stack:
-            r, c = stack.pop()
-            blob.append((r, c))
-            for dr in (-1, 0, 1):
-                for dc in (-1, 0, 1):
-                    nr, nc = r + dr, c + dc
-                    if 0 <= nr < rows and 0 <= nc < cols and out[nr, nc] and not seen[nr, nc]:
-                        seen[nr, nc] = True
-                        stack.append((nr, nc))
-        if len(blob) < min_cells:
-            for r, c in blob:
-                out[r, c] = False
-    return out
+    from scipy import ndimage
+
+    labels, count = ndimage.label(occupied, structure=np.ones((3, 3), bool))
+    if count == 0:
+        return occupied.copy()
+    sizes = np.bincount(labels.ravel())
+    keep = sizes >= min_cells
+    keep[0] = False  # label 0 is the free space
+    return keep[labels]
 
 
 def occupancy_to_rects(grid: OccupancyMap, occupied: np.ndarray | None = None) -> np.ndarray:
@@ -154,22 +168,39 @@ def occupancy_to_rects(grid: OccupancyMap, occupied: np.ndarray | None = None) -
     res = grid.resolution
     ox, oy = grid.origin
     rects = []
+    announce = occ.size >= _ANNOUNCE_CELLS
+    if announce:
+        print(f"heightnav: covering a {cols} x {rows}-cell map with rectangles...",
+              file=sys.stderr, flush=True)
     for r in range(rows):
+        row = occ[r]
+        # the runs of occupied cells of this row, left to right (free cells skipped at
+        # once); the greedy cover below is the cell-by-cell one
         c = 0
-        while c < cols:
-            if not occ[r, c]:
-                c += 1
-                continue
-            c1 = c
-            while c1 + 1 < cols and occ[r, c1 + 1]:
-                c1 += 1
+        while True:
+            ahead = np.flatnonzero(row[c:])
+            if ahead.size == 0:
+                break
+            c += int(ahead[0])
+            gap = np.flatnonzero(~row[c:])
+            c1 = c + (int(gap[0]) if gap.size else cols - c) - 1
             r1 = r
             while r1 + 1 < rows and occ[r1 + 1, c:c1 + 1].all():
                 r1 += 1
             occ[r:r1 + 1, c:c1 + 1] = False
             w, h = (c1 - c + 1) * res, (r1 - r + 1) * res
             rects.append((ox + c * res + w / 2, oy + r * res + h / 2, w / 2, h / 2, 0.0))
+            if len(rects) > MAX_MAP_RECTS:
+                raise MapError(
+                    f"the map's obstacles need more than {MAX_MAP_RECTS} rectangles (row "
+                    f"{r} of {rows}): every simulated step would test them all. Remove "
+                    "specks (map.min_blob_cells), or downsample the image to a coarser "
+                    "resolution (e.g. half the cells each way, resolution x 2)")
             c = c1 + 1
+            if c >= cols:
+                break
+    if announce:
+        print(f"heightnav: {len(rects)} rectangles", file=sys.stderr, flush=True)
     return np.array(rects, dtype=np.float64).reshape(-1, 5)
 
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .._numba_cache import notice_first_compile
+from .._numba_cache import compile_notice
 from ..config import ScenarioConfig, load_scenario
 from ..maps.layout import MapLayout
 from ..seeds import SEED_LIMIT
@@ -161,7 +161,6 @@ class BatchedNavEnv:
         if int(num_envs) < 1:
             raise ValueError(f"num_envs={num_envs!r}: must be >= 1")
         self.cfg = load_scenario(scenario, overrides)
-        notice_first_compile()
         self.num_envs = int(num_envs)
         self.autoreset = autoreset
         self.params = make_params(self.cfg)
@@ -190,6 +189,7 @@ class BatchedNavEnv:
         self._truncated = np.zeros(b, np.bool_)
         self._next_seed: int | None = None
         self._needs_reset = True
+        self._first_calls = {"reset": True, "step": True}  # announced if they compile
         self._obs_args_all = self._observe_args(np.ones(b, np.bool_))
         self._state_fields = tuple(self.state)
         self._params_fields = tuple(self.params)
@@ -234,9 +234,14 @@ class BatchedNavEnv:
         return self._copy_obs()
 
     def _reset_masked(self, mask: np.ndarray, seeds: np.ndarray) -> None:
-        _reset_kernel(self._state_fields, self._params_fields, self._layout_fields,
-                      self._replay_fields, mask, seeds,
-                      seed_state(seeds), self._observe_args(mask))
+        args = (self._state_fields, self._params_fields, self._layout_fields,
+                self._replay_fields, mask, seeds, seed_state(seeds), self._observe_args(mask))
+        if self._first_calls["reset"]:
+            with compile_notice(f"scenario {self.cfg.name!r}"):
+                _reset_kernel(*args)
+            self._first_calls["reset"] = False
+        else:
+            _reset_kernel(*args)
         self._needs_reset = False
 
     def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray,
@@ -253,10 +258,15 @@ class BatchedNavEnv:
                 raise ValueError(f"actions must be integers in [0, {N_ACTIONS})")
             actions = actions.astype(np.int64)
         s = self.state
-        status = _step_kernel(self._state_fields, self._params_fields, self._layout_fields,
-                              self._replay_fields, actions,
-                              self._new_vel, self._rewards, self._terminated,
-                              self._truncated, self._obs_args_all)
+        args = (self._state_fields, self._params_fields, self._layout_fields,
+                self._replay_fields, actions, self._new_vel, self._rewards,
+                self._terminated, self._truncated, self._obs_args_all)
+        if self._first_calls["step"]:
+            with compile_notice(f"scenario {self.cfg.name!r}"):
+                status = _step_kernel(*args)
+            self._first_calls["step"] = False
+        else:
+            status = _step_kernel(*args)
         if status == STEP_BAD_ACTION:
             raise ValueError(f"actions must be in [0, {N_ACTIONS}), got {actions}")
         if status == STEP_ENDED:
