@@ -216,12 +216,12 @@
   file: src/heightnav/sim/env.py
   find: "if low < 0 or high >= SEED_LIMIT:"
   replace: "if low < 0:"
-  tests: [tests/test_env.py]
+  tests: [tests/test_env.py::test_seeds_outside_the_int64_range_are_refused_not_wrapped]
 - id: cli-negative-seed-accepted
   file: src/heightnav/argtypes.py
   find: "seed = integer(0, SEED_LIMIT - 1,"
   replace: "seed = integer(None, SEED_LIMIT - 1,"
-  tests: [tests/test_cli.py]
+  tests: [tests/test_cli.py::test_bad_arguments_are_refused_before_any_work]
 - id: t-interval-df-n
   file: src/heightnav/eval/stats.py
   find: "half = float(stats.t.ppf(0.5 + level / 2, x.size - 1)) * sd / math.sqrt(x.size)"
@@ -241,44 +241,44 @@
   file: src/heightnav/eval/evaluate.py
   find: "if severe > FALLBACK_LIMIT * len(seeds) and not allow:"
   replace: "if severe > len(seeds) and not allow:"
-  tests: [tests/test_faults.py]
+  tests: [tests/test_faults.py::test_eval_refuses_a_scenario_whose_episodes_fall_back_unless_asked]
 - id: goal-seeker-empty-crowd
   file: src/heightnav/policies/simple.py
   find: "np.where(blocking, h_dist, np.inf).min(axis=1, initial=np.inf)"
   replace: "np.where(blocking, h_dist, np.inf).min(axis=1)"
-  tests: [tests/test_cli.py]
+  tests: [tests/test_cli.py::test_a_world_without_humans_runs_everywhere]
 - id: nan-weights-loaded
   file: src/heightnav/rl/checkpoint.py
   find: "if v.is_floating_point() and not bool(v.isfinite().all())]"
   replace: "if v.is_floating_point() and False]"
-  tests: [tests/test_rl.py]
+  tests: [tests/test_rl.py::test_bad_checkpoints_give_clear_errors]
 - id: sweep-trial-tested-only-at-the-end
   file: src/heightnav/sweep.py
   find: "if spec.get(\"eval\") and not stop:"
   replace: "if False:"
-  tests: [tests/test_sweep.py]
+  tests: [tests/test_sweep.py::test_a_trial_that_keeps_crashing_is_marked_failed_and_the_others_finish]
 - id: orca-neighbour-range-not-shrunk
   file: src/heightnav/sim/orca.py
   find: "range_sq = nb_dist[n_nb - 1]"
   replace: "range_sq = range_sq"
-  tests: [tests/test_orca.py]
+  tests: [tests/test_orca.py::test_only_the_k_nearest_neighbours_constrain_an_agent_in_a_dense_crowd]
 - id: stale-obstacle-circles
   file: src/heightnav/sim/sensors.py
   find: "    while c < cap and out_mask[c]:\n        out[c, 0] = 0.0\n        out[c, 1] = 0.0\n        out_mask[c] = False\n        c += 1"
   replace: "    while c < cap and out_mask[c]:\n        out[c, 0] = 0.0\n        out[c, 1] = 0.0\n        c += 1"
-  tests: [tests/test_env.py]
+  tests: [tests/test_env.py::test_obstacle_circles_of_a_previous_world_never_linger]
 - id: humans-spawn-one-radius-apart
   file: src/heightnav/sim/world.py
   find: "(S.pos[b, j, 1] - y) ** 2 < (2 * hr + _CLEAR) ** 2:"
   replace: "(S.pos[b, j, 1] - y) ** 2 < (hr + _CLEAR) ** 2:"
-  tests: [tests/test_env.py]
+  tests: [tests/test_env.py::test_humans_are_spawned_apart_by_two_radii_and_the_clearance]
 - id: detection-range-min-ignored
   file: src/heightnav/sim/sensors.py
   find: "if d < P.detect_min or d > P.detect_max:"
   replace: "if d > P.detect_max:"
-  tests: [tests/test_env.py]
+  tests: [tests/test_env.py::test_observation_matches_an_independent_numpy_computation]
 - id: free-goal-upper-half-only
   file: src/heightnav/sim/world.py
   find: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, -math.pi, math.pi)"
   replace: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, 0.0, math.pi)"
-  tests: [tests/test_env.py]
+  tests: [tests/test_env.py::test_without_a_start_goal_box_the_goal_is_any_direction_at_the_set_distance]

@@ -83,15 +83,25 @@ class Feeder:
             q.x = q.y = q.z = q.w = 0.0
         elif fault == "inf_quaternion":
             odom.pose.pose.orientation.w = math.inf
-        if fault != "odometry_stops":
+        if fault == "odometry_wrong_frame":
+            odom.header.frame_id = "odom"  # the node runs in "map"
+        if fault not in ("odometry_stops", "flood_without_odometry"):
             self.odom.publish(odom)
         people = PoseArray()
         _stamp(people.header, now + 100.0 if fault == "future_detections" else
                now - 100.0 if fault == "old_stamps" else now)
+        if fault == "detections_wrong_frame":
+            people.header.frame_id = "base_link"
         p = Pose()
         p.position.x, p.position.y = 2.0, 0.5
         people.poses.append(p)
-        self.people.publish(people)
+        if fault == "nan_detections":
+            bad = Pose()
+            bad.position.x, bad.position.y = math.nan, 1.0
+            people.poses.append(bad)
+        # a flood: 50 detection messages per 0.1 s (bounded: the test runs 2 s)
+        for _ in range(50 if fault == "flood_without_odometry" else 1):
+            self.people.publish(people)
 
     def run(self, seconds, fault=None):
         end = time.monotonic() + seconds
@@ -107,7 +117,8 @@ class Feeder:
 
 
 FAULTS = ["lagging_odometry", "future_detections", "future_odometry", "old_stamps",
-          "zero_quaternion", "inf_quaternion", "odometry_stops"]
+          "zero_quaternion", "inf_quaternion", "odometry_stops", "nan_detections",
+          "odometry_wrong_frame", "detections_wrong_frame", "flood_without_odometry"]
 
 
 @pytest.mark.parametrize("fault", FAULTS)
@@ -162,6 +173,44 @@ def test_node_refuses_what_it_cannot_run(tmp_path):
     assert code == 2 and "not a valid ONNX file" in out and "Traceback" not in out, out
     code, out = _fails_at_start(tmp_path, "-p", "watchdog_rate:=0.0")
     assert code == 2 and "watchdog_rate" in out and "Traceback" not in out, out
+    code, out = _fails_at_start(tmp_path, policy=tmp_path / "missing.onnx")
+    assert code == 2 and "missing.onnx" in out and "Traceback" not in out, out
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(CKPT.read_bytes()[:5000])
+    code, out = _fails_at_start(tmp_path, policy=truncated)
+    assert code == 2 and "truncated.pt" in out and "Traceback" not in out, out
+
+
+def test_a_stopped_node_leaves_zero_velocity_and_a_restart_drives_again(tmp_path):
+    """SIGTERM while driving: the node's last cmd_vel is zero (the base must not keep
+    the last command) and it says so; a node started again on the same inputs (a
+    restart mid-episode) drives again from fresh input."""
+    import signal
+
+    domain = 57
+    feeder = Feeder(domain)
+    node = _start_node(tmp_path, domain)
+    try:
+        for attempt in range(2):
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and not any(v or w for _, v, w in feeder.cmds):
+                feeder.run(0.5)
+            assert any(v or w for _, v, w in feeder.cmds), f"no driving (run {attempt})"
+            node.send_signal(signal.SIGTERM)
+            out, _ = node.communicate(timeout=30)
+            feeder.run(0.5)  # collect what it published last
+            assert node.returncode == 0 and "Traceback" not in out, out[-1500:]
+            assert "zero velocity published" in out, out[-1500:]
+            _, v, w = feeder.cmds[-1]
+            assert v == 0.0 and w == 0.0, feeder.cmds[-5:]
+            if attempt == 0:
+                feeder.cmds.clear()
+                node = _start_node(tmp_path, domain)
+    finally:
+        feeder.close()
+        if node.poll() is None:
+            node.kill()
+            node.communicate()
 
 
 def test_integer_parameters_are_accepted(tmp_path):

@@ -218,9 +218,47 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_ros(args: argparse.Namespace) -> int:
-    import numpy as np
+def _ros_run(args: argparse.Namespace, rclpy, ros_node, ros_args) -> int:
+    """``heightnav ros run``: the policy node. It handles SIGINT / SIGTERM itself (rclpy's
+    handlers would shut the context down first) so that it publishes zero velocity
+    before it exits, and when --duration ends."""
+    import signal
 
+    import numpy as np
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
+    stop: list[int] = []
+    old = {s: signal.signal(s, lambda signum, _frame: stop.append(signum))
+           for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        rects = arena = None
+        if args.world:
+            world = json.loads(open(args.world).read())
+            rects, arena = np.array(world["rects"]).reshape(-1, 5), world["arena_half"]
+        try:
+            node = ros_node.PolicyNode(args.policy, args.map, rects, arena)
+        except (ValueError, FileNotFoundError, KeyError, RuntimeError) as err:
+            # a bad parameter or a policy the node cannot run: refused at start
+            msg = err.args[0] if isinstance(err, KeyError) and err.args else err
+            print(f"heightnav ros run: {msg}", file=sys.stderr)
+            return 2
+        ros_node.spin_until(node, lambda: bool(stop), args.duration or 1e12)
+        node.halt(f"signal {stop[0]}" if stop else "--duration ended")
+        lat = np.array(node.latencies) * 1e3
+        if len(lat):
+            print(json.dumps({"steps": len(lat), "latency_ms_median": float(np.median(lat)),
+                              "latency_ms_p99": float(np.percentile(lat, 99))}), flush=True)
+        node.destroy_node()
+        return 0
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def _cmd_ros(args: argparse.Namespace) -> int:
     try:
         import rclpy
 
@@ -228,32 +266,12 @@ def _cmd_ros(args: argparse.Namespace) -> int:
     except ImportError as err:
         print(f"heightnav ros: {err}", file=sys.stderr)
         return 2
-    rclpy.init(args=["heightnav", "--ros-args", *args.ros_args] if args.ros_args else None)
+    ros_args = ["heightnav", "--ros-args", *args.ros_args] if args.ros_args else None
+    if args.mode == "run":
+        return _ros_run(args, rclpy, ros_node, ros_args)
+    rclpy.init(args=ros_args)
     try:
-        if args.mode == "run":
-            rects = arena = None
-            if args.world:
-                world = json.loads(open(args.world).read())
-                rects, arena = np.array(world["rects"]).reshape(-1, 5), world["arena_half"]
-            try:
-                node = ros_node.PolicyNode(args.policy, args.map, rects, arena)
-            except (ValueError, FileNotFoundError, KeyError, RuntimeError) as err:
-                # a bad parameter or a policy the node cannot run: refused at start
-                msg = err.args[0] if isinstance(err, KeyError) and err.args else err
-                print(f"heightnav ros run: {msg}", file=sys.stderr)
-                return 2
-            from rclpy.executors import ExternalShutdownException
-
-            try:
-                ros_node.spin_until(node, lambda: False, args.duration or 1e12)
-            except (KeyboardInterrupt, ExternalShutdownException):
-                pass  # Ctrl-C or SIGTERM (rclpy shuts the context down): report and exit
-            lat = np.array(node.latencies) * 1e3
-            if len(lat):
-                print(json.dumps({"steps": len(lat), "latency_ms_median": float(np.median(lat)),
-                                  "latency_ms_p99": float(np.percentile(lat, 99))}),
-                      flush=True)
-        elif args.mode == "scan-filter":
+        if args.mode == "scan-filter":
             from .deploy.scan_filter import make_node
             from .maps.io import MapError
 

@@ -170,8 +170,12 @@ class PolicyNode(Node):
             return
         people = np.array([[q.position.x, q.position.y] for q in msg.poses]).reshape(-1, 2)
         if not np.all(np.isfinite(people)):
-            self.get_logger().warning("detections with NaN/inf dropped")
-            people = people[np.all(np.isfinite(people), axis=1)]
+            # a detector that reports NaN is broken: dropping the bad rows would drive as
+            # if those people were not there, so the whole message is refused and the
+            # detections go stale (the watchdog stops the robot)
+            self._warn(f"detections with NaN/inf ({int((~np.isfinite(people)).any(1).sum())}"
+                       f" of {len(people)}) rejected")
+            return
         self.people_stamp = time.monotonic()
         stamp = _stamp(msg.header)
         self.people_header_stamp = stamp
@@ -198,14 +202,28 @@ class PolicyNode(Node):
         cmd.linear.x, cmd.angular.z = float(v), float(w)
         self.commanded_pub.publish(cmd)
 
+    def _warn(self, why: str) -> None:
+        """A warning, at most one every 2 s (a flood of bad input logs once)."""
+        now = time.monotonic()
+        if now - self._last_warn > 2.0:
+            self.get_logger().warning(why)
+            self._last_warn = now
+
     def _stop(self, why: str | None) -> None:
         self.ctrl.integrator.stop()
         self._publish(0.0, 0.0)
         self.last_stop_reason = why
-        now = time.monotonic()
-        if why and now - self._last_warn > 2.0:
-            self.get_logger().warning(why)
-            self._last_warn = now
+        if why:
+            self._warn(why)
+
+    def halt(self, why: str) -> None:
+        """Zero velocity now, before the node goes away (a shutdown, a restart): the base
+        must not keep executing the last command."""
+        self.goal = None
+        self.ctrl.integrator.stop()
+        for _ in range(3):  # on a lossy link one of them arrives
+            self._publish(0.0, 0.0)
+        self.get_logger().info(f"{why}: zero velocity published")
 
     def _stale(self) -> str | None:
         """Why the inputs cannot be acted on now (None: fresh and consistent)."""
