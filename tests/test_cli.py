@@ -150,6 +150,14 @@ def test_a_world_without_humans_runs_everywhere(tmp_path, capsys):
     (["eval", "--policy", "dwa", "--seed-offset", "-1"], "argument --seed-offset"),
     (["view", "x.json", "--limit", "-1"], "argument --limit: -1 must be >= 1"),
     (["view", "x.json", "--out", "page.txt"], "must end in .html"),
+    (["bench", "sim", "--batch-sizes", "1,a"], "'a' is not an integer"),
+    (["bench", "sim", "--batch-sizes", "0,16"], "0 must be >= 1"),
+    (["bench", "sim", "--batch-sizes", "16,"], "comma-separated integers"),
+    (["bench", "train", "--updates", "0"], "argument --updates"),
+    (["sweep", "x.yaml", "--max-parallel", "0"], "argument --max-parallel"),
+    (["ros", "bridge", "--duration", "-1"], "argument --duration"),
+    (["ros", "bridge", "--duration", "nan"], "must be finite"),
+    (["plot-curve", "run", "--out", "curve.txt"], "must end in .png, .pdf, .svg"),
 ])
 def test_bad_arguments_are_refused_before_any_work(argv, says, capsys, tmp_path,
                                                    monkeypatch):

@@ -90,3 +90,17 @@ def _writable(folder: Path) -> bool:
             return True
     except OSError:
         return False
+
+
+def int_list(low: int = 1) -> Callable[[str], list[int]]:
+    """Comma-separated ints, each >= ``low`` (e.g. batch sizes 1,16,64)."""
+    each = integer(low)
+
+    def parse(text: str) -> list[int]:
+        parts = [p.strip() for p in text.split(",")]
+        if not text.strip() or not all(parts):
+            raise argparse.ArgumentTypeError(f"{text!r}: comma-separated integers, e.g. 1,64")
+        return [each(p) for p in parts]
+
+    parse.__name__ = "integer list"
+    return parse

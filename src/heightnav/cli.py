@@ -334,14 +334,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.what == "planners":
         from .bench import bench_planners
 
-        bench_planners(args.scenario, int(args.batch_sizes.split(",")[0])
-                       if args.batch_sizes != "1,16,64,256" else 64,
+        bench_planners(args.scenario, args.batch_sizes[0]
+                       if args.batch_sizes != [1, 16, 64, 256] else 64,
                        names=args.names.split(",") if args.names else None)
         return 0
     if args.what == "policy":
         from .bench import bench_policy
 
-        bench_policy(args.scenario, [int(x) for x in args.batch_sizes.split(",")],
+        bench_policy(args.scenario, args.batch_sizes,
                      names=args.names.split(",") if args.names else None)
         return 0
     if args.what == "train":
@@ -351,7 +351,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         return 0
     from .bench import bench_sim
 
-    sizes = [int(x) for x in args.batch_sizes.split(",")]
+    sizes = args.batch_sizes
     bench_sim(args.scenario, sizes, args.steps, reference=not args.no_reference,
               reference_steps=args.reference_steps)
     return 0
@@ -574,10 +574,11 @@ def build_parser() -> argparse.ArgumentParser:
                      "environment, or a shipped map's name (hallway, lounge)")
     ros.add_argument("--world", default=None, help="run: world JSON written by the bridge")
     ros.add_argument("--scenario", default="train", help="bridge: scenario")
-    ros.add_argument("--seed", type=int, default=0, help="bridge: episode seed")
+    ros.add_argument("--seed", type=argtypes.seed, default=0, help="bridge: episode seed")
     ros.add_argument("--world-out", default=None, help="bridge: write the static map here")
     ros.add_argument("--result", default=None, help="bridge: write the episode record here")
-    ros.add_argument("--duration", type=float, default=None, help="stop after this many s")
+    ros.add_argument("--duration", type=argtypes.number(0.0), default=None,
+                     help="stop after this many s")
     ros.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
                      help="passed to rclpy (e.g. -p stale_timeout:=0.3)")
     ros.set_defaults(func=_cmd_ros)
@@ -589,23 +590,25 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--mean-over-seeds", action="store_true",
                    help="several runs: one line per network and size, the mean of its "
                    "seeds with a band from the lowest to the highest")
-    c.add_argument("--out", default="learning_curve.png")
+    c.add_argument("--out", type=argtypes.out_file(".png", ".pdf", ".svg"),
+                   default="learning_curve.png")
     c.set_defaults(func=_cmd_plot_curve)
 
     b = sub.add_parser("bench", help="benchmarks: simulator, networks, planners, trainer")
     b.add_argument("what", choices=["sim", "policy", "planners", "train"])
     b.add_argument("--config", default=None,
                    help="train: training YAML or shipped name (default: height)")
-    b.add_argument("--updates", type=int, default=8, help="train: timed PPO updates")
+    b.add_argument("--updates", type=argtypes.positive, default=8,
+                   help="train: timed PPO updates")
     b.add_argument("--names", default=None, help="policy: comma-separated networks (all)")
     b.add_argument("--scenario", default="train")
-    b.add_argument("--batch-sizes", default="1,16,64,256",
+    b.add_argument("--batch-sizes", type=argtypes.int_list(1), default="1,16,64,256",
                    help="sim: env batch sizes; policy: forward batch sizes (e.g. 1,64,256)")
-    b.add_argument("--steps", type=int, default=60000,
+    b.add_argument("--steps", type=argtypes.positive, default=60000,
                    help="env-steps to time per batch size (at least 20 batch steps)")
     b.add_argument("--no-reference", action="store_true",
                    help="skip the reference-style (pyrvo + PyBullet) stepping")
-    b.add_argument("--reference-steps", type=int, default=300)
+    b.add_argument("--reference-steps", type=argtypes.positive, default=300)
     b.set_defaults(func=_cmd_bench)
 
     sw = sub.add_parser("sweep", help="a grid of training runs: resumable, evaluated, "
@@ -615,8 +618,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--status", action="store_true", help="print the trials' table and exit")
     sw.add_argument("--backend", default="local", choices=["local", "ray"])
     sw.add_argument("--address", default=None, help="ray: address of a running cluster")
-    sw.add_argument("--max-parallel", type=int, default=1, help="trials at once")
-    sw.add_argument("--cpus-per-run", type=int, default=None,
+    sw.add_argument("--max-parallel", type=argtypes.positive, default=1,
+                    help="trials at once")
+    sw.add_argument("--cpus-per-run", type=argtypes.positive, default=None,
                     help="cores pinned to each trial (default: the cores / max-parallel)")
     sw.add_argument("--ship", default=None, metavar="TRIAL",
                     help="write a finished trial as a shipped model (with --as NAME): "
