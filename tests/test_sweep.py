@@ -424,3 +424,18 @@ def test_a_cards_training_command_keeps_the_networks_kwargs():
     assert rebuilt.policy_kwargs == {"sum_padding": True}
     assert "policy_kwargs" not in _train_command({**cfg, "policy_kwargs": {}})
 
+
+
+def test_the_table2_sweep_keeps_the_recipe_its_rows_were_trained_with():
+    """configs/table2_sweep.yaml names the 2026-12 recipe by its own file, so a faster
+    default in height.yaml never changes the Table II rows: its settings equal the stored
+    sweep's (models/table2_partial/, the trials already trained), which it continues."""
+    from pathlib import Path
+
+    from heightnav.sweep import _same_sweep, load_spec
+
+    root = Path(__file__).resolve().parents[1]
+    spec = load_spec(root / "configs" / "table2_sweep.yaml")
+    assert Path(spec["base"]).name == "height_2026-12.yaml"
+    assert _same_sweep(spec) == _same_sweep(load_spec(root / "models" / "table2_partial"
+                                                      / "sweep.yaml"))

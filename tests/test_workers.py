@@ -319,3 +319,54 @@ def test_a_helper_seen_dying_a_moment_after_its_sockets_close_is_still_reported(
         assert helpers.failed(wait_s=0.3) == [] and time.monotonic() - t0 < 5
     finally:
         helpers.stop(graceful=False)
+
+
+def _torchrun(args, port, **kw):
+    """``torchrun --nnodes 1 --nproc-per-node 2`` with a static rendezvous on this machine:
+    the launch a cluster uses across nodes (env:// with MASTER_ADDR / MASTER_PORT)."""
+    launcher = [sys.executable, "-m", "torch.distributed.run", "--nnodes", "1",
+                "--nproc-per-node", "2", "--node-rank", "0", "--master-addr", "127.0.0.1",
+                "--master-port", str(port), "-m", "heightnav.cli", *args]
+    return subprocess.Popen(launcher, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, **kw)
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_torchrun_ranks_train_the_same_run_as_the_spawned_workers(tmp_path):
+    """Two ranks started by torchrun (env:// rendezvous) train exactly what two spawned
+    workers train: the same weights bit for bit, the same rows; rank 0 alone writes; a
+    torchrun run resumes under torchrun; bad input on rank 0 ends every rank."""
+    sets = [*TINY_SETS, "total_steps=768", "checkpoint_every=3"]
+    spawned, launched = tmp_path / "spawned", tmp_path / "launched"
+    proc = _run_cli(["train", "--out", str(spawned), "--no-progress", "--set", *sets])
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    proc = _torchrun(["train", "--out", str(launched), "--no-progress", "--set", *sets],
+                     _free_port())
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    a, b = load_checkpoint(spawned), load_checkpoint(launched)
+    untimed = lambda c: {k: v for k, v in c.items() if k != "wall_time"}  # noqa: E731
+    assert b["config"]["workers"] == 2
+    assert untimed(b["counters"]) == untimed(a["counters"])
+    assert all(torch.equal(a["model"][k], b["model"][k]) for k in a["model"])
+    rows = lambda run: [(r["update"], r["ep_reward_mean"])  # noqa: E731
+                        for r in csv.DictReader(open(run / "progress.csv"))]
+    assert rows(launched) == rows(spawned)
+    proc = _torchrun(["train", "--resume", str(launched), "--no-progress", "--set",
+                      "total_steps=1152"], _free_port())
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    assert load_checkpoint(launched)["counters"]["update"] == 9
+    bad = _torchrun(["train", "--out", str(tmp_path / "bad"), "--no-progress", "--set",
+                     *sets, "ppo.num_minibatches=16"], _free_port())
+    log, _ = bad.communicate(timeout=120)  # every rank ends: a hang fails here
+    assert bad.returncode != 0 and "num_minibatches" in log, log[-2000:]
+    assert "rank 0 could not start the run" in log, log[-2000:]  # rank 1 was told why

@@ -1,5 +1,6 @@
 # Table II of the paper as one sweep: every learned method, three seeds, on the faithful
-# `train` scenario with configs/height.yaml's PPO settings, then 500 test episodes per
+# `train` scenario with the PPO settings of the 2026-12 recipe (configs/height_2026-12.yaml,
+# height.yaml as it was when the table was trained), then 500 test episodes per
 # setting and the report. Run it with
 #   heightnav sweep configs/table2_sweep.yaml --out runs/table2 --max-parallel 2
 # and again after any interruption (finished trials are skipped, the others resume);
@@ -8,7 +9,7 @@
 # after 8 trials. Cost on the 2-core dev machine: the paper-size HEIGHT ran 5.2e6 steps in
 # 1,730 s with other jobs beside it (~3,000 env-steps/s; ~5,000 at the end, alone), so
 # 1.1-1.9 h per 2e7-step trial and ~27-45 h for the 24.
-base: height.yaml
+base: height_2026-12.yaml  # the recipe every row was trained with
 grid:
   seed: [0, 1, 2]
   # DS-RNN last: it trains ~3x slower than HEIGHT here (~4.5 h on one core; its

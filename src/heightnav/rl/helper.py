@@ -29,6 +29,33 @@ def _die_with_parent() -> None:
         pass  # elsewhere a broken collective ends the helper
 
 
+def helper_trainer(args: dict, rank: int, world: int) -> Trainer:
+    """The trainer of rank ``rank`` from rank 0's start arguments (config, run folder,
+    precision, state): a spawned helper's and a torchrun rank's alike."""
+    cfg = load_train_config(args["cfg"])
+    trainer = Trainer(cfg, args["out"], progress=False, rank=rank, world=world,
+                      bf16=args["bf16"])
+    trainer._restore(args["state"])
+    return trainer
+
+
+def launched_helper_main(rank: int, world: int, group) -> dict:
+    """Rank ``rank`` > 0 of a torchrun launch: rank 0's start arguments by broadcast,
+    then the same loop in lock step. Ctrl-C and SIGTERM are rank 0's to act on."""
+    from .workers import broadcast_start
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        args = broadcast_start(group, None)
+        if "error" in args:
+            raise RuntimeError(f"rank 0 could not start the run: {args['error']}")
+        trainer = helper_trainer(args, rank, world)
+        trainer.group = group
+        return trainer.train(max_updates=args["max_updates"])
+    finally:
+        group.close()
+
+
 def _helper_main(folder: Path, rank: int, world: int) -> None:
     # Ctrl-C reaches the whole process group: rank 0 decides when to stop, and tells
     # the helpers at the end of the update
@@ -37,15 +64,11 @@ def _helper_main(folder: Path, rank: int, world: int) -> None:
     store = str(folder / "store")
     try:
         args = torch.load(folder / "args.pt", weights_only=True)
-        cfg = load_train_config(args["cfg"])
-        trainer = Trainer(cfg, args["out"], progress=False, rank=rank, world=world,
-                          bf16=args["bf16"])
-        trainer._restore(args["state"])
-        max_updates = args["max_updates"]
+        trainer = helper_trainer(args, rank, world)
         (folder / f"worker-{rank}.ready").touch()
         trainer.group = join_group(rank, world, store)
         try:
-            trainer.train(max_updates=max_updates)
+            trainer.train(max_updates=args["max_updates"])
         finally:
             trainer.group.close()
     except BaseException:

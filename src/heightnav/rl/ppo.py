@@ -185,6 +185,9 @@ class Trainer:
         self.cfg = cfg
         self.rank, self.world = rank, world
         self.group = Group(rank, world)  # helpers get their joined group before train()
+        self.launched = False
+        """True when torchrun started every rank (set with ``group`` by :func:`train`)."""
+        self.start_sent = False  # a launched rank 0 has sent the others their start
         self.local_envs = cfg.num_envs // world
         self.progress = progress and rank == 0
         threads = cfg.torch_threads or (max(1, hardware.usable_cores() // world)
@@ -344,9 +347,15 @@ class Trainer:
                 # the helpers start from rank 0's state (weights, optimizer, counters and
                 # their own seed counters / RNGs as last gathered): the same whether this
                 # is a fresh run, a resumed one or a later train() call of this object
-                helpers = Helpers(self.world, {
-                    "cfg": cfg.to_dict(), "out": str(self.out), "bf16": self.bf16,
-                    "max_updates": max_updates, "state": self._checkpoint_data()})
+                start_args = {"cfg": cfg.to_dict(), "out": str(self.out), "bf16": self.bf16,
+                              "max_updates": max_updates, "state": self._checkpoint_data()}
+                if self.launched:  # torchrun started every rank: they wait for these
+                    from .workers import broadcast_start
+
+                    broadcast_start(self.group, start_args)
+                    self.start_sent = True
+                else:
+                    helpers = Helpers(self.world, start_args)
         healthy = False
         try:
             if helpers is not None:
@@ -900,12 +909,59 @@ def _finite(v: Any) -> bool:
 def train(config: str | Path | TrainConfig | None = None, out: str | Path = "runs/height",
           overrides: list[str] | None = None, resume: bool = False,
           init: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
-    """Entry point of ``heightnav train``."""
+    """Entry point of ``heightnav train``. Under torchrun (``RANK`` / ``WORLD_SIZE`` /
+    ``MASTER_ADDR`` / ``MASTER_PORT`` set) every process is one rank of the data-parallel
+    group: rank 0 resolves the run (config, checkpoint) and writes it; the others train
+    what it sends them."""
+    from .workers import launched_rank
+
+    launch = launched_rank()
+    if launch is not None:
+        return _train_launched(*launch, config, out, overrides, resume, init, progress)
     if resume:
         return Trainer(TrainConfig(), out, resume=True, progress=progress,
                        resume_overrides=overrides).train()
+    return Trainer(_config(config, overrides), out, init=init, progress=progress).train()
+
+
+def _config(config: str | Path | TrainConfig | None, overrides: list[str] | None
+            ) -> TrainConfig:
     if isinstance(config, TrainConfig):
-        cfg = config.validate()
-    else:
-        cfg = load_train_config(config, overrides)
-    return Trainer(cfg, out, init=init, progress=progress).train()
+        return config.validate()
+    return load_train_config(config, overrides)
+
+
+def _train_launched(rank: int, world: int, config, out, overrides, resume, init,
+                    progress) -> dict[str, Any]:
+    """One rank of a torchrun launch (:func:`heightnav.rl.workers.join_launched_group`)."""
+    from .workers import broadcast_start, join_launched_group
+
+    group = join_launched_group(rank, world)
+    if rank > 0:
+        from .helper import launched_helper_main
+
+        return launched_helper_main(rank, world, group)
+    trainer = None
+    try:
+        if resume:
+            trainer = Trainer(TrainConfig(), out, resume=True, progress=progress,
+                              resume_overrides=overrides, world=world)
+        else:
+            cfg = _config(config, overrides)
+            if cfg.device != "cpu" and cfg.device != "auto":
+                raise ValueError(f"device={cfg.device}: a torchrun group trains on CPUs")
+            trainer = Trainer(cfg, out, init=init, progress=progress, world=world)
+        shares = trainer.cfg.num_envs % (world * trainer.cfg.ppo.num_minibatches)
+        if shares:
+            raise ValueError(f"num_envs={trainer.cfg.num_envs} must split evenly over "
+                             f"{world} ranks x ppo.num_minibatches="
+                             f"{trainer.cfg.ppo.num_minibatches}")
+        trainer.group, trainer.launched = group, True
+        return trainer.train()
+    except BaseException as err:
+        if trainer is None or not trainer.start_sent:
+            # the other ranks wait for rank 0's start: tell them why there is none
+            broadcast_start(group, {"error": f"{type(err).__name__}: {err}"})
+        raise
+    finally:
+        group.close()

@@ -7,7 +7,8 @@ minibatch, keep every core busy (the simulator included) with no policy lag.
 
 Rank 0 is the process the user started: it alone writes files, logs, evaluates and
 handles signals. Ranks 1..W-1 are spawned helpers that run the same loop on their own
-envs. Collectives (gloo, over a file store in a temp folder):
+envs. Collectives (gloo, over a file store in a temp folder; or, when torchrun started
+every rank, over its env:// rendezvous, on any number of machines):
 
 * each rollout step: the moments of the discounted return (the reward normalizer is
   the one of all envs);
@@ -68,6 +69,41 @@ def join_group(rank: int, world: int, store: str) -> Group:
     dist.init_process_group("gloo", init_method=f"file://{store}", rank=rank,
                             world_size=world, timeout=COLLECTIVE_TIMEOUT)
     return Group(rank, world)
+
+
+def launched_rank() -> tuple[int, int] | None:
+    """(rank, world size) when this process was started by torchrun (or any launcher
+    that sets ``RANK``, ``WORLD_SIZE``, ``MASTER_ADDR`` and ``MASTER_PORT``), else None."""
+    import os
+
+    keys = ("RANK", "WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT")
+    if not all(k in os.environ for k in keys):
+        return None
+    try:
+        rank, world = int(os.environ["RANK"]), int(os.environ["WORLD_SIZE"])
+    except ValueError:
+        raise ValueError(f"RANK={os.environ['RANK']!r}, WORLD_SIZE="
+                         f"{os.environ['WORLD_SIZE']!r}: integers expected") from None
+    if not 0 <= rank < world:
+        raise ValueError(f"RANK={rank} must lie in [0, WORLD_SIZE={world})")
+    return rank, world
+
+
+def join_launched_group(rank: int, world: int) -> Group:
+    """Join the group of a torchrun launch (env:// rendezvous: MASTER_ADDR / MASTER_PORT,
+    any number of nodes)."""
+    dist.init_process_group("gloo", init_method="env://", rank=rank, world_size=world,
+                            timeout=COLLECTIVE_TIMEOUT)
+    return Group(rank, world)
+
+
+def broadcast_start(group: Group, args: dict[str, Any] | None) -> dict[str, Any]:
+    """Rank 0's start arguments (config, run folder, precision, state) to every rank of
+    a launched group: the other ranks, on other machines too, train what rank 0 resolved
+    (its config, its checkpoint when resuming) whatever they were given themselves."""
+    box = [args if group.rank == 0 else None]
+    dist.broadcast_object_list(box, src=0)
+    return box[0]
 
 
 class Helpers:
