@@ -113,7 +113,7 @@ def summarize(curves: dict[str, dict[int, list[tuple[int, float]]]],
         reach = {t: [steps_to_reach(c, t) for c in by_seed.values()] for t in THRESHOLDS}
         for t in THRESHOLDS:
             got = reach[t]
-            cells.append(_median_text([s for s in got], lambda s: f"{s / 1e6:.1f}M"))
+            cells.append(_median_text(got, lambda s: f"{s / 1e6:.1f}M"))
         for t in THRESHOLDS:
             cells.append(_median_text([None if s is None else s / fps[recipe]
                                        for s in reach[t]], lambda s: f"{s:,.0f}"))
@@ -141,7 +141,7 @@ def plot(curves, fps, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for k, (recipe, by_seed) in enumerate(curves.items()):
-        for j, (seed, pts) in enumerate(sorted(by_seed.items())):
+        for j, (_seed, pts) in enumerate(sorted(by_seed.items())):
             if pts:
                 ax.plot([s / fps[recipe] / 3600 for s, _ in pts], [r for _, r in pts],
                         color=f"C{k}", alpha=0.9, label=_recipe_name(recipe) if j == 0 else None)
