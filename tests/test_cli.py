@@ -182,3 +182,23 @@ def test_scenarios_show_prints_a_yaml_file_that_loads(tmp_path, capsys):
     empty.write_text("# nothing set\n")
     assert main(["render", "--scenario", str(empty), "--out", str(tmp_path / "e.png")]) == 2
     assert "is empty" in capsys.readouterr().err
+
+
+def test_every_command_has_help_with_defaults_and_a_version(capsys):
+    from heightnav._version import __version__
+    from heightnav.cli import build_parser
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.strip() == \
+        f"heightnav {__version__}"
+    commands = build_parser()._subparsers._group_actions[0].choices
+    for name in commands:
+        with pytest.raises(SystemExit):
+            main([name, "--help"])
+        assert "usage: heightnav" in capsys.readouterr().out, name
+    with pytest.raises(SystemExit):
+        main(["render", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "frames per second (default: 10)" in text
+    assert "the episode's seed (default: 0)" in text

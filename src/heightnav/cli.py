@@ -423,9 +423,31 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+class _HelpWithDefaults(argparse.ArgumentDefaultsHelpFormatter):
+    """Every flag's help ends with its default, unless the default is empty (None,
+    False) or the help already says what happens by default."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        empty = action.default is None or action.default is False or \
+            action.default == argparse.SUPPRESS  # (0 == False: compare by identity)
+        if empty or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _HelpWithDefaults)
+        super().__init__(*args, **kwargs)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="heightnav", description=__doc__)
-    sub = p.add_subparsers(dest="command", required=True)
+    from ._version import __version__
+
+    p = _Parser(prog="heightnav", description=__doc__)
+    p.add_argument("--version", action="version", version=f"heightnav {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     d = sub.add_parser("demo", help="run one episode and write a GIF")
     d.add_argument("--scenario", default="train")
