@@ -28,7 +28,7 @@ PARAMETERS = {
 
 def generate_launch_description() -> LaunchDescription:
     args = [DeclareLaunchArgument("policy", description="checkpoint (.pt) or exported "
-                                  "policy (.onnx, .ts)"),
+                                  "policy (.onnx, .pt2)"),
             DeclareLaunchArgument("map", description="map_server YAML, or a shipped map "
                                   "name (hallway, lounge)")]
     args += [DeclareLaunchArgument(name, default_value=value)
