@@ -549,11 +549,19 @@ def test_a_first_kernel_call_that_compiles_is_announced(capsys, monkeypatch):
         pass
     time.sleep(0.2)
     assert capsys.readouterr().err == ""
+    # the env arms the notice around the first reset and the first step only
+    import contextlib
+
+    from heightnav.sim import env as env_module
+
+    armed = []
+    monkeypatch.setattr(env_module, "compile_notice",
+                        lambda what: armed.append(what) or contextlib.nullcontext())
     env = BatchedNavEnv("train", 2)
-    assert env._first_calls == {"reset": True, "step": True}
-    env.reset(seed=0)
-    env.step(np.zeros(2, np.int64))
-    assert env._first_calls == {"reset": False, "step": False}  # later calls: no timer
+    for _ in range(2):
+        env.reset(seed=0)
+        env.step(np.zeros(2, np.int64))
+    assert armed == ["scenario 'train'", "scenario 'train'"]
 
 
 def test_obstacle_circles_of_a_previous_world_never_linger():

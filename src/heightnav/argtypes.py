@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -57,7 +58,9 @@ positive = integer(1)
 
 def out_file(*suffixes: str) -> Callable[[str], str]:
     """An output path with one of ``suffixes`` (empty: any), in a folder that exists or
-    can be made, not a folder itself."""
+    can be made, not a folder itself, writable (checked with a real file: /proc and
+    read-only mounts pass ``os.access`` for root); the one writability check of every
+    command's output file."""
 
     def parse(text: str) -> str:
         if not text.strip():
@@ -68,6 +71,8 @@ def out_file(*suffixes: str) -> Callable[[str], str]:
                                              f"{', '.join(suffixes)}")
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a file")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise argparse.ArgumentTypeError(f"{text!r}: not writable")
         parent = path.parent
         while not parent.exists() and parent != parent.parent:
             parent = parent.parent
@@ -80,7 +85,6 @@ def out_file(*suffixes: str) -> Callable[[str], str]:
 
 
 def _writable(folder: Path) -> bool:
-    import os
     import tempfile
 
     if not os.access(folder, os.W_OK):

@@ -131,7 +131,6 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_eval(args: argparse.Namespace) -> int:
     from .eval.evaluate import (
-        check_writable,
         evaluate,
         format_summary,
         save_failures,
@@ -152,10 +151,6 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     elif policy is None:
         print("heightnav eval: give --policy or --checkpoints", file=sys.stderr)
         return 2
-    for out in (args.json, args.csv):  # before any episode runs
-        if out:
-            check_writable(out)
-
     def partial(results):  # after each scenario: nothing is lost to a later failure
         write_results({**results, "partial": True}, args.json, None)
 

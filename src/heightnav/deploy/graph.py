@@ -38,8 +38,8 @@ import numpy as np
 from .runtime import PolicyStep, as_graph_inputs
 
 GRAPH_FORMAT = "heightnav-graph-policy-v1"
-FORMATS = ("onnx", "pt2")
 SUFFIXES = {"onnx": ".onnx", "pt2": ".pt2"}
+FORMATS = tuple(SUFFIXES)
 TORCHSCRIPT_SUFFIXES = (".ts", ".torchscript")
 _NO_TORCHSCRIPT = ("TorchScript is no longer supported (PyTorch 2.16 removed torch.jit "
                    "tracing and loading): export the checkpoint again with "

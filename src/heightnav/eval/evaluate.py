@@ -18,7 +18,7 @@ import torch
 from ..config import scenario_names
 from ..rl.hardware import EVAL_THREADS, resolve_device, torch_threads
 from ..seeds import TEST_SEED_BASE
-from .metrics import summarize
+from .metrics import SEVERE_FALLBACKS, summarize
 from .runner import run_episodes
 
 # scenarios of the paper's Table II
@@ -59,22 +59,6 @@ def _build(policy: str, scenario: Any):
 MAX_TEST_SEEDS = 10**12
 
 
-def check_writable(path: str | Path) -> None:
-    """Fail now, before any work, if ``path`` cannot be written."""
-    import os
-
-    path = Path(path)
-    parent = path.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise PermissionError(f"{path}: cannot create its folder ({err.strerror})") from None
-    if path.is_dir():
-        raise IsADirectoryError(f"{path}: is a folder")
-    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise PermissionError(f"{path}: not writable")
-
-
 FALLBACK_LIMIT = 0.01
 """Largest share of a scenario's test episodes that may start from a severe placement
 fallback (:data:`~heightnav.eval.metrics.SEVERE_FALLBACKS`) before eval refuses to run
@@ -87,7 +71,6 @@ def check_placements(cfg: Any, seeds: np.ndarray, allow: bool = False) -> dict[s
     fallback is refused unless ``allow``. Returns fallback name -> episodes."""
     from ..sim.env import BatchedNavEnv
     from ..sim.state import FALLBACK_NAMES
-    from .metrics import SEVERE_FALLBACKS
 
     batch = int(min(len(seeds), 256))
     env = BatchedNavEnv(cfg, batch, autoreset=False)
@@ -304,8 +287,6 @@ def format_summary(results: dict[str, Any]) -> str:
             f"{s['human_collision_rate']:6.3f} {s['obstacle_collision_rate']:6.3f} "
             f"{s['wall_collision_rate']:6.3f} {s['timeout_rate']:8.3f} {s['nav_time']:9.2f} "
             f"{s['path_length']:6.2f}")
-    from .metrics import SEVERE_FALLBACKS
-
     for name, s in results["scenarios"].items():
         severe = {k: n for k, n in (s.get("fallback_episodes") or {}).items()
                   if k in SEVERE_FALLBACKS}

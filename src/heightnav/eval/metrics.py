@@ -91,12 +91,6 @@ def fallback_episodes(records: Iterable[dict[str, Any]]) -> dict[str, int]:
     return counts
 
 
-def severe_fallback_episodes(records: Iterable[dict[str, Any]]) -> int:
-    """Episodes with at least one :data:`SEVERE_FALLBACKS` fallback."""
-    return sum(1 for r in records
-               if any((r.get("fallbacks") or {}).get(k) for k in SEVERE_FALLBACKS))
-
-
 def spl_term(record: dict[str, Any]) -> float:
     """Success weighted by path length (Anderson et al. 2018) of one episode:
     S * l / max(p, l), l the shortest path (A* on the map when the runner computed it,

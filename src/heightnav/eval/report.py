@@ -242,29 +242,19 @@ def paired_table(results: list[dict[str, Any]], against: str, alpha: float = 0.0
         f"(family-wise error {alpha}).\n"
 
 
-
-
 def seed_table(results: list[dict[str, Any]]) -> str:
     """Methods run with several seeds (names ``<method>-seed<k>``, as sweeps name them):
     mean and sample standard deviation of the success rate across the seeds."""
-    groups: dict[tuple[str, str], list[float]] = {}
-    for r in results:
-        method = method_of(r["name"])
-        if method is None:
-            continue
-        for scen, metrics in r["scenarios"].items():
-            if _finite(metrics.get("success_rate")):
-                groups.setdefault((method, scen), []).append(metrics["success_rate"])
-    groups = {key: vals for key, vals in groups.items() if len(vals) > 1}
-    if not groups:
+    rows = sorted((scen, method, vals) for method, by_scen in
+                  stats.per_seed_rates(results).items()
+                  for scen, vals in by_scen.items() if scen != "pooled" and len(vals) > 1)
+    if not rows:
         return ""
     lines = ["| Scenario | Method | seeds | success mean | sd |", "|---|---|---|---|---|"]
-    for (method, scen), vals in sorted(groups.items(), key=lambda kv: (kv[0][1], kv[0][0])):
-        mean = sum(vals) / len(vals)
-        sd = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1)) \
-            if len(vals) > 1 else float("nan")
-        sd_text = f"{sd:.3f}" if _finite(sd) else "-"
-        lines.append(f"| {scen} | {method} | {len(vals)} | {mean:.3f} | {sd_text} |")
+    for scen, method, vals in rows:
+        summary = stats.t_interval(vals)
+        lines.append(f"| {scen} | {method} | {len(vals)} | {summary.mean:.3f} | "
+                     f"{summary.sd:.3f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -173,17 +173,11 @@ def occupancy_to_rects(grid: OccupancyMap, occupied: np.ndarray | None = None) -
         print(f"heightnav: covering a {cols} x {rows}-cell map with rectangles...",
               file=sys.stderr, flush=True)
     for r in range(rows):
-        row = occ[r]
-        # the runs of occupied cells of this row, left to right (free cells skipped at
-        # once); the greedy cover below is the cell-by-cell one
-        c = 0
-        while True:
-            ahead = np.flatnonzero(row[c:])
-            if ahead.size == 0:
-                break
-            c += int(ahead[0])
-            gap = np.flatnonzero(~row[c:])
-            c1 = c + (int(gap[0]) if gap.size else cols - c) - 1
+        # the runs of occupied cells of this row, left to right: a rectangle started in
+        # the row clears only its own run in it, so the runs can be found at once
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], occ[r].view(np.int8), [0]))))
+        for c, end in zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True):
+            c1 = end - 1
             r1 = r
             while r1 + 1 < rows and occ[r1 + 1, c:c1 + 1].all():
                 r1 += 1
@@ -196,9 +190,6 @@ def occupancy_to_rects(grid: OccupancyMap, occupied: np.ndarray | None = None) -
                     f"{r} of {rows}): every simulated step would test them all. Remove "
                     "specks (map.min_blob_cells), or downsample the image to a coarser "
                     "resolution (e.g. half the cells each way, resolution x 2)")
-            c = c1 + 1
-            if c >= cols:
-                break
     if announce:
         print(f"heightnav: {len(rects)} rectangles", file=sys.stderr, flush=True)
     return np.array(rects, dtype=np.float64).reshape(-1, 5)

@@ -942,20 +942,19 @@ def _train_launched(rank: int, world: int, config, out, overrides, resume, init,
 
         return launched_helper_main(rank, world, group)
     trainer = None
+    # the ranks are the run's workers: the config's own rules check that they fit
+    # (num_envs splits over them and the minibatches; CPU only)
+    ranks = [*(overrides or []), f"workers={world}"]
     try:
         if resume:
             trainer = Trainer(TrainConfig(), out, resume=True, progress=progress,
-                              resume_overrides=overrides, world=world)
+                              resume_overrides=ranks, world=world)
+        elif isinstance(config, TrainConfig):
+            trainer = Trainer(dataclasses.replace(config, workers=world).validate(), out,
+                              init=init, progress=progress, world=world)
         else:
-            cfg = _config(config, overrides)
-            if cfg.device != "cpu" and cfg.device != "auto":
-                raise ValueError(f"device={cfg.device}: a torchrun group trains on CPUs")
-            trainer = Trainer(cfg, out, init=init, progress=progress, world=world)
-        shares = trainer.cfg.num_envs % (world * trainer.cfg.ppo.num_minibatches)
-        if shares:
-            raise ValueError(f"num_envs={trainer.cfg.num_envs} must split evenly over "
-                             f"{world} ranks x ppo.num_minibatches="
-                             f"{trainer.cfg.ppo.num_minibatches}")
+            trainer = Trainer(load_train_config(config, ranks), out, init=init,
+                              progress=progress, world=world)
         trainer.group, trainer.launched = group, True
         return trainer.train()
     except BaseException as err:

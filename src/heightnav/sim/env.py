@@ -15,6 +15,7 @@ Seeds: ``reset(seed=s)`` starts env b with episode seed ``s + b``; each later ep
 
 from __future__ import annotations
 
+import contextlib
 import math
 from typing import Any
 
@@ -132,6 +133,9 @@ def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], 
     return shapes
 
 
+_NO_NOTICE = contextlib.nullcontext()
+
+
 def _check_seed_range(low: int, high: int, what: str) -> None:
     if low < 0 or high >= SEED_LIMIT:
         raise ValueError(f"{what}: episode seeds must lie in [0, 2**63) (env b of a "
@@ -189,7 +193,7 @@ class BatchedNavEnv:
         self._truncated = np.zeros(b, np.bool_)
         self._next_seed: int | None = None
         self._needs_reset = True
-        self._first_calls = {"reset": True, "step": True}  # announced if they compile
+        self._called: set[str] = set()  # kernels called once (see _compile_notice)
         self._obs_args_all = self._observe_args(np.ones(b, np.bool_))
         self._state_fields = tuple(self.state)
         self._params_fields = tuple(self.params)
@@ -209,13 +213,13 @@ class BatchedNavEnv:
         """Start a new episode in every env; returns (obs, info)."""
         b = self.num_envs
         if seeds is not None:
-            given = [int(s) for s in np.asarray(seeds).reshape(-1)] \
-                if np.asarray(seeds).dtype.kind in "iuO" else None
-            if given is None or np.asarray(seeds).shape != (b,):
-                raise ValueError(f"seeds must be {b} integers, got "
-                                 f"{np.asarray(seeds).dtype} of shape {np.shape(seeds)}")
-            _check_seed_range(min(given), max(given), "seeds")
-            seeds = np.asarray(given, dtype=np.int64)
+            given = np.asarray(seeds)
+            if given.dtype.kind not in "iuO" or given.shape != (b,):
+                raise ValueError(f"seeds must be {b} integers, got {given.dtype} of shape "
+                                 f"{given.shape}")
+            # as Python ints: uint64 or huge object values must not wrap before the check
+            _check_seed_range(int(given.min()), int(given.max()), "seeds")
+            seeds = given.astype(np.int64)
             self._next_seed = int(seeds.max()) + 1
         else:
             if seed is None:
@@ -234,15 +238,19 @@ class BatchedNavEnv:
         return self._copy_obs()
 
     def _reset_masked(self, mask: np.ndarray, seeds: np.ndarray) -> None:
-        args = (self._state_fields, self._params_fields, self._layout_fields,
-                self._replay_fields, mask, seeds, seed_state(seeds), self._observe_args(mask))
-        if self._first_calls["reset"]:
-            with compile_notice(f"scenario {self.cfg.name!r}"):
-                _reset_kernel(*args)
-            self._first_calls["reset"] = False
-        else:
-            _reset_kernel(*args)
+        with self._compile_notice("reset"):
+            _reset_kernel(self._state_fields, self._params_fields, self._layout_fields,
+                          self._replay_fields, mask, seeds,
+                          seed_state(seeds), self._observe_args(mask))
         self._needs_reset = False
+
+    def _compile_notice(self, kernel: str):
+        """Around the first call of ``kernel`` (reset or step) of this env: announced if
+        it is still running after a while (numba compiling); later calls: nothing."""
+        if kernel in self._called:
+            return _NO_NOTICE
+        self._called.add(kernel)
+        return compile_notice(f"scenario {self.cfg.name!r}")
 
     def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray,
                                                   np.ndarray, np.ndarray, dict[str, Any]]:
@@ -258,15 +266,11 @@ class BatchedNavEnv:
                 raise ValueError(f"actions must be integers in [0, {N_ACTIONS})")
             actions = actions.astype(np.int64)
         s = self.state
-        args = (self._state_fields, self._params_fields, self._layout_fields,
-                self._replay_fields, actions, self._new_vel, self._rewards,
-                self._terminated, self._truncated, self._obs_args_all)
-        if self._first_calls["step"]:
-            with compile_notice(f"scenario {self.cfg.name!r}"):
-                status = _step_kernel(*args)
-            self._first_calls["step"] = False
-        else:
-            status = _step_kernel(*args)
+        with self._compile_notice("step"):
+            status = _step_kernel(self._state_fields, self._params_fields,
+                                  self._layout_fields, self._replay_fields, actions,
+                                  self._new_vel, self._rewards, self._terminated,
+                                  self._truncated, self._obs_args_all)
         if status == STEP_BAD_ACTION:
             raise ValueError(f"actions must be in [0, {N_ACTIONS}), got {actions}")
         if status == STEP_ENDED:
