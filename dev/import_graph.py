@@ -3,7 +3,8 @@
     python dev/import_graph.py            # module-level imports (what loading a module runs)
     python dev/import_graph.py --all      # also imports inside functions
 
-Layers, bottom up: maps (file IO beside the data), config/seeds/_numba_cache/_version,
+Layers, bottom up: maps (file IO beside the data), crowds, extras (what is installed),
+modelfile (the shipped weights' format), config/seeds/_numba_cache/_version,
 sim, policies, rl, eval, viz, deploy, then the entry points (cli, sweep, bench);
 MODULE_LAYERS places the modules that serve several layers. An import from a lower
 layer into a higher one is "upward".
@@ -18,6 +19,7 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "heightnav"
 LAYERS = {"config": 0, "seeds": 0, "_numba_cache": 0, "_version": 0, "maps": -1, "crowds": -1,
+          "extras": -1, "modelfile": -1, "api": 7,
           "sim": 2,
           "policies": 3, "rl": 4, "eval": 5, "viz": 6, "deploy": 6, "cli": 7, "sweep": 7,
           "bench": 7, "bench_reference": 7, "__init__": 7, "models": 0, "scenarios": 0}

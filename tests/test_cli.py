@@ -56,10 +56,10 @@ def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_acci
     assert fresh.label == "height (untrained)"
     assert not torch.equal(next(iter(fresh.policy.parameters())),
                            next(iter(shipped.policy.parameters())))
-    import heightnav.rl.checkpoint as checkpoint
+    import heightnav.modelfile as modelfile
 
     with monkeypatch.context() as patch:  # a package that ships no homogat
-        patch.setattr(checkpoint, "SHIPPED_DIR", tmp_path)
+        patch.setattr(modelfile, "SHIPPED_DIR", tmp_path)
         with pytest.raises(FileNotFoundError, match="untrained:homogat"):
             resolve("homogat", "train")  # say so, offer the explicit form
     with pytest.raises(ValueError, match="not a network"):
@@ -75,9 +75,9 @@ def test_every_shipped_model_loads_and_drives_a_seeded_episode_on_its_scenario()
     from heightnav.viz.recording import play_episode
 
     # the package's named models and the repo's other shipped ones (extra seeds of Table
-    # II's methods, the padded "No attn"): models/<name>/<name>.pt, driven by path
+    # II's methods, the padded "No attn"): models/<name>/<name>.npz, driven by path
     repo_models = Path(__file__).resolve().parents[1] / "models"
-    repo_only = sorted(p for p in repo_models.glob("*/*.pt") if p.stem == p.parent.name)
+    repo_only = sorted(p for p in repo_models.glob("*/*.npz") if p.stem == p.parent.name)
     assert any("_seed" in p.stem for p in repo_only), repo_only  # the glob finds them
     assert not {p.stem for p in repo_only} & set(shipped_names())  # each model once
     for name in [*shipped_names(), *map(str, repo_only)]:

@@ -5,9 +5,9 @@ import pytest
 import torch
 
 from heightnav.bench import policy_inputs
-from heightnav.deploy.export import NumpyHeightPolicy, export_height
 from heightnav.maps.io import occupancy_to_rects
 from heightnav.policies import make
+from heightnav.policies.numpy_height import NumpyHeightPolicy, export_height
 
 
 @pytest.mark.parametrize("kw", [

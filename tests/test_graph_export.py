@@ -120,8 +120,8 @@ def test_exported_graph_has_a_dynamic_batch(checkpoints):
 def test_every_runtime_returns_the_same_step_record(checkpoints):
     """NumPy runtime, ONNX and torch.export: step -> PolicyStep(logits, value, state),
     equal logits and states (value None only for the actor-only NumPy runtime)."""
-    from heightnav.deploy.export import NumpyHeightPolicy, export_height
-    from heightnav.deploy.runtime import PolicyStep
+    from heightnav.policies.numpy_height import NumpyHeightPolicy, export_height
+    from heightnav.policies.runtime import PolicyStep
 
     net, scenario = load_policy(checkpoints["height"])
     env = BatchedNavEnv(scenario, 3)

@@ -102,7 +102,7 @@ def _ship_and_check(out, models):
     done = ship("--ship", "homogat-seed1", "--as", "homogat_tiny")
     assert done.returncode == 0, done.stderr
     folder = models / "homogat_tiny"
-    weights = folder / "homogat_tiny.pt"
+    weights = folder / "homogat_tiny.npz"
     shipped, full = load_checkpoint(weights), load_checkpoint(out / "homogat-seed1")
     assert "optimizer" not in shipped and shipped["config"] == full["config"]
     assert all((shipped["model"][k] == v).all() for k, v in full["model"].items())

@@ -18,7 +18,7 @@ from heightnav.viz.recording import (
     to_document,
 )
 
-SHIPPED = "src/heightnav/models/height.pt"
+SHIPPED = "src/heightnav/models/height.npz"
 
 
 @pytest.fixture(scope="module")

@@ -147,10 +147,10 @@ def bench_policy(scenario: str = "train", batch_sizes: list[int] | None = None,
         print(f"  {label:30s} {row['params']:9,d}" + "".join(
             f" {row[f'B={b}'] * 1e3:11.3f}" for b in batch_sizes))
         sys.stdout.flush()
-    # the exported runtime (heightnav.deploy.export) that a robot runs at batch 1
+    # the exported runtime (heightnav.policies.numpy_height) that a robot runs at batch 1
     import tempfile
 
-    from .deploy.export import NumpyHeightPolicy, export_height
+    from .policies.numpy_height import NumpyHeightPolicy, export_height
 
     torch.set_num_threads(1)
     for label, kw in (("height", {}), ("height (configs/height.yaml)", _tuned_kwargs())):

@@ -8,20 +8,27 @@ import sys
 from pathlib import Path
 
 from . import argtypes
+from .extras import RUNTIMES
 
 VIDEO_SUFFIXES = (".gif", ".mp4", ".png")
-POLICY_SPEC = ("a planner, a shipped model (height, height_hallway, ...), "
-               "untrained:<network>, or a checkpoint file")
+POLICY_SPEC = ("a planner, a shipped model (height, height_hallway, ...; heightnav models "
+               "lists them), a model file (.npz), untrained:<network>, or a checkpoint file")
+RUNTIME_HELP = ("how a trained network runs: torch, numpy (the NumPy runtime, model files "
+                "only) or auto (torch where installed, else numpy)")
+
+
+def _default_policy() -> str:
+    """The shipped HEIGHT, or the goal seeker in a checkout without weights."""
+    from .modelfile import shipped_model
+
+    return "height" if shipped_model("height") is not None else "goal_seeker"
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .rl.checkpoint import shipped_checkpoint
     from .viz.render import record_episode, save_frames
 
-    spec = args.policy
-    if spec is None:
-        spec = "height" if shipped_checkpoint("height") is not None else "goal_seeker"
-    policy, env, name = _policy_and_env(spec, args.scenario, None)
+    spec = args.policy or _default_policy()
+    policy, env, name = _policy_and_env(spec, args.scenario, None, args.runtime)
     what = ("the trained HEIGHT policy shipped with heightnav" if spec == "height"
             else f"policy {spec}")
     print(f"heightnav demo: scenario {env.cfg.name!r}, seed {args.seed}, {what}")
@@ -32,12 +39,13 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _policy_and_env(spec: str, scenario: str, overrides: list[str] | None):
+def _policy_and_env(spec: str, scenario: str, overrides: list[str] | None,
+                    runtime: str = "auto"):
     """A registered policy name or a checkpoint path -> (policy, batch-of-one env, label):
     the label names a shipped model by its name (height_robust), not its network's."""
     from .policies.spec import resolve
 
-    r = resolve(spec, scenario, overrides)
+    r = resolve(spec, scenario, overrides, runtime=runtime)
     return r.policy, r.env, r.label
 
 
@@ -45,8 +53,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from .viz.render import record_episode, save_frames, side_by_side
 
     videos, records = [], []
-    for spec in args.policy.split(","):
-        policy, env, name = _policy_and_env(spec, args.scenario, args.set)
+    for spec in (args.policy or _default_policy()).split(","):
+        policy, env, name = _policy_and_env(spec, args.scenario, args.set, args.runtime)
         frames, record = record_episode(env, policy, args.seed, args.max_steps, title=name)
         videos.append(frames)
         records.append({"policy": spec, "frames": len(frames), **record})
@@ -75,7 +83,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
             scenario = args.scenario or (str(own) if own.exists() else "train")
             print(f"{source}: {ckpt.name} on {Path(scenario).stem}")
             episodes += viewer.record(str(ckpt), scenario, viewer.parse_seeds(args.seeds),
-                                      label=f"{path.name}:{ckpt.stem}", progress=True)
+                                      label=f"{path.name}:{ckpt.stem}", progress=True,
+                                      runtime=args.runtime)
         elif path.is_file():
             print(f"{source}: replaying its {args.outcome} episodes (at most {args.limit} "
                   "per scenario)")
@@ -87,7 +96,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if args.policy:
         for spec in args.policy.split(","):
             episodes += viewer.record(spec, args.scenario or "train",
-                                      viewer.parse_seeds(args.seeds), args.set, progress=True)
+                                      viewer.parse_seeds(args.seeds), args.set, progress=True,
+                                      runtime=args.runtime)
     if not args.sources and not args.policy:
         print("heightnav view: give a results JSON, a run folder or --policy",
               file=sys.stderr)
@@ -131,13 +141,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_eval(args: argparse.Namespace) -> int:
     from .eval.evaluate import (
+        EVAL_THREADS,
         evaluate,
         format_summary,
         save_failures,
         select_checkpoint,
         write_results,
     )
-    from .rl.hardware import EVAL_THREADS
 
     threads = EVAL_THREADS if args.threads is None else args.threads
     policy = args.policy
@@ -157,7 +167,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     results = evaluate(policy, args.scenario, args.episodes, args.seed_offset,
                        num_envs=args.num_envs, progress=not args.no_progress,
                        on_scenario=partial if args.json else None, device=args.device,
-                       threads=threads, allow_fallbacks=args.allow_fallbacks)
+                       threads=threads, allow_fallbacks=args.allow_fallbacks,
+                       runtime=args.runtime)
     if args.checkpoints:
         results["selection"] = scores
     if args.name:
@@ -193,22 +204,22 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .rl.checkpoint import load_policy, strip_checkpoint
+    from .rl.checkpoint import write_model_file
 
-    if args.weights:
-        print(strip_checkpoint(args.checkpoint, args.weights))
     if args.numpy:
-        from .deploy.export import export_height
-
-        net, scenario = load_policy(args.checkpoint)
-        print(export_height(net, args.numpy, scenario.to_dict()))
+        print("heightnav export: --numpy is gone: a model file (--weights NAME.npz) is what "
+              "the NumPy runtime reads (heightnav.load, --runtime numpy, the ROS node)",
+              file=sys.stderr)
+        return 2
+    if args.weights:
+        print(write_model_file(args.checkpoint, args.weights))
     if args.format:
         from .deploy.graph import SUFFIXES, export_graph
 
         out = args.out or str(Path(args.checkpoint).with_suffix(SUFFIXES[args.format]))
         print(export_graph(args.checkpoint, out, args.format))
     if not (args.weights or args.numpy or args.format):
-        print("heightnav export: give --format, --weights and/or --numpy", file=sys.stderr)
+        print("heightnav export: give --format and/or --weights", file=sys.stderr)
         return 2
     return 0
 
@@ -308,7 +319,7 @@ def _cmd_plot_curve(args: argparse.Namespace) -> int:
             print("heightnav plot-curve: --reference goes with one run", file=sys.stderr)
             return 2
         try:
-            out = plot_learning_curves(args.run, args.out,
+            out = plot_learning_curves(args.run, args.out or "learning_curve.png",
                                        mean_over_seeds=args.mean_over_seeds)
         except (FileNotFoundError, ValueError) as err:
             print(f"heightnav plot-curve: {err}", file=sys.stderr)
@@ -319,8 +330,9 @@ def _cmd_plot_curve(args: argparse.Namespace) -> int:
         print("heightnav plot-curve: --mean-over-seeds goes with several runs", file=sys.stderr)
         return 2
     run = args.run[0]
-    run_csv = run if run.endswith(".csv") else f"{run}/progress.csv"
-    out = plot_learning_curve(run_csv, args.out, args.reference)
+    run_csv = Path(run if run.endswith(".csv") else f"{run}/progress.csv")
+    out = plot_learning_curve(run_csv, args.out or run_csv.parent / "learning_curve.png",
+                              args.reference)
     print(out)
     return 0
 
@@ -395,6 +407,26 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                      args.address, only)
 
 
+def _cmd_models(args: argparse.Namespace) -> int:
+    import heightnav.modelfile as modelfile
+
+    from .policies import PLANNER_SUMMARIES
+
+    print("shipped models (--policy NAME, heightnav.load(NAME)); any runs without torch:")
+    for name in modelfile.shipped_names():
+        meta = modelfile.read_header(modelfile.shipped_model(name))
+        cfg, counters = meta["config"], meta.get("counters", {})
+        mix = " (a training mix)" if cfg.get("mix") else ""
+        steps = counters.get("global_step", 0) / 1e6
+        print(f"  {name:<16} {cfg['policy']:<15} trained on {meta['scenario'].get('name', '?')}"
+              f"{mix}, {steps:.1f} M env steps, seed {cfg.get('seed', '?')}")
+    print("planners (no training):")
+    for name, summary in sorted(PLANNER_SUMMARIES.items()):
+        print(f"  {name:<16} {summary}")
+    print("model cards: models/NAME/README.md in the repository")
+    return 0
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     from .config import load_scenario, scenario_names
 
@@ -452,13 +484,16 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--policy", default=None,
                    help="a planner, a shipped model or a checkpoint (default: height, the "
                         "shipped HEIGHT)")
+    d.add_argument("--runtime", default="auto", choices=RUNTIMES, help=RUNTIME_HELP)
     d.set_defaults(func=_cmd_demo)
 
     r = sub.add_parser("render", help="render one seeded episode (.gif, .mp4, .png strip)")
     r.add_argument("--scenario", default="train", help="shipped name or YAML path")
     r.add_argument("--seed", type=argtypes.seed, default=0, help="the episode's seed")
-    r.add_argument("--policy", default="goal_seeker",
-                   help=f"{POLICY_SPEC}; several, comma-separated, side by side")
+    r.add_argument("--policy", default=None,
+                   help=f"{POLICY_SPEC}; several, comma-separated, side by side (default: "
+                        "height, the shipped HEIGHT)")
+    r.add_argument("--runtime", default="auto", choices=RUNTIMES, help=RUNTIME_HELP)
     r.add_argument("--out", type=argtypes.out_file(*VIDEO_SUFFIXES), default="episode.gif",
                    help=".gif, .mp4 (heightnav[video]) or .png (a strip of frames)")
     r.add_argument("--fps", type=argtypes.positive, default=10, help="frames per second")
@@ -486,7 +521,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with a results JSON: at most this many episodes per scenario")
     v.add_argument("--set", nargs="*", default=None, metavar="SECTION.FIELD=VALUE",
                    help="scenario overrides (with --policy)")
-    v.add_argument("--title", default="heightnav episodes")
+    v.add_argument("--runtime", default="auto", choices=RUNTIMES, help=RUNTIME_HELP)
+    v.add_argument("--title", default="heightnav episodes", help="the page's title")
     v.add_argument("--out", type=argtypes.out_file(".html"), default="episodes.html")
     v.set_defaults(func=_cmd_view)
 
@@ -530,7 +566,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--num-envs", type=argtypes.positive, default=50,
                    help="episodes run in parallel")
     e.add_argument("--threads", type=argtypes.positive, default=None,
-                   help="torch threads (default heightnav.rl.hardware.EVAL_THREADS = 1: "
+                   help="torch threads (default heightnav.eval.evaluate.EVAL_THREADS = 1: "
                         "with a training beside it, 2 threads ran 40x slower on 2 cores)")
     e.add_argument("--json", type=argtypes.out_file(".json"), default=None,
                    help="write metrics + per-episode records")
@@ -545,6 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "fell back); the summary counts them")
     e.add_argument("--device", default="cpu", choices=["auto", "cpu", "cuda"],
                    help="where a network runs (the simulator is on the CPU)")
+    e.add_argument("--runtime", default="auto", choices=RUNTIMES, help=RUNTIME_HELP)
     e.set_defaults(func=_cmd_eval)
 
     rp = sub.add_parser("report", help="Table II from eval JSONs (Markdown, CSV, LaTeX, PNG)")
@@ -569,17 +606,20 @@ def build_parser() -> argparse.ArgumentParser:
                          "...) with 95%% intervals, written as COLUMN.md under --out")
     rp.set_defaults(func=_cmd_report)
 
-    x = sub.add_parser("export", help="ONNX / torch.export graph, weights-only checkpoint, "
-                       "NumPy runtime (.npz)")
-    x.add_argument("checkpoint")
+    x = sub.add_parser("export", help="a checkpoint as an ONNX / torch.export graph or a "
+                       "model file (.npz, no torch needed to run it)")
+    x.add_argument("checkpoint", help="a training checkpoint, a run folder (its latest) or "
+                   "a shipped model's name")
     x.add_argument("--format", choices=["onnx", "pt2"], default=None,
                    help="export one recurrent step, GRU state as explicit input/output: "
                         "onnx (onnxruntime, the ROS node) or pt2 (torch.export program; "
                         "TorchScript is gone from PyTorch 2.16)")
     x.add_argument("--out", default=None, help="--format: output file (default: next to "
                    "the checkpoint, .onnx or .pt2)")
-    x.add_argument("--weights", default=None, help="write a weights-only checkpoint here")
-    x.add_argument("--numpy", default=None, help="write the NumPy/numba HEIGHT runtime here")
+    x.add_argument("--weights", type=argtypes.out_file(".npz"), default=None,
+                   help="write the network as a model file here (config, scenario, "
+                        "weights; what ships and what the NumPy runtime runs)")
+    x.add_argument("--numpy", default=None, help=argparse.SUPPRESS)  # gone: --weights
     x.set_defaults(func=_cmd_export)
 
     ros = sub.add_parser("ros", help="ROS 2: 'run' the policy node, a simulator 'bridge', "
@@ -607,8 +647,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--mean-over-seeds", action="store_true",
                    help="several runs: one line per network and size, the mean of its "
                    "seeds with a band from the lowest to the highest")
-    c.add_argument("--out", type=argtypes.out_file(".png", ".pdf", ".svg"),
-                   default="learning_curve.png")
+    c.add_argument("--out", type=argtypes.out_file(".png", ".pdf", ".svg"), default=None,
+                   help="the figure (default: learning_curve.png beside one run's "
+                        "progress.csv; for several runs, in the current folder)")
     c.set_defaults(func=_cmd_plot_curve)
 
     b = sub.add_parser("bench", help="benchmarks: simulator, networks, planners, trainer")
@@ -646,7 +687,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="--ship: the model's name (--policy NAME)")
     sw.add_argument("--models", default="models", help="--ship: folder of model folders")
     sw.add_argument("--weights", default=None,
-                    help="--ship: where the weights go (default MODELS/NAME/NAME.pt; the "
+                    help="--ship: where the weights go (default MODELS/NAME/NAME.npz; the "
                          "package's src/heightnav/models/NAME.pt makes --policy NAME work)")
     sw.add_argument("--force", action="store_true",
                     help="--ship: replace an existing model card and weights")
@@ -660,10 +701,26 @@ def build_parser() -> argparse.ArgumentParser:
                          "gzipped), to commit or move it; `heightnav sweep DEST` goes on")
     sw.set_defaults(func=_cmd_sweep)
 
+    m = sub.add_parser("models", help="list the shipped models and the planners")
+    m.set_defaults(func=_cmd_models)
+
     s = sub.add_parser("scenarios", help="list shipped scenarios")
     s.add_argument("--show", default=None, help="print one scenario's full YAML")
     s.set_defaults(func=_cmd_scenarios)
     return p
+
+
+EXTRAS = {"torch": "train", "tensorboard": "train", "scipy": "train", "onnx": "export",
+          "onnxscript": "export",
+          "onnxruntime": "export", "rclpy": "ros", "ray": "ray", "imageio_ffmpeg": "video",
+          "pybullet": "bench"}
+"""The extra of pyproject.toml that brings each optional top-level package."""
+
+
+def _extra_for(module: str | None) -> str:
+    top = (module or "").split(".")[0]
+    extra = EXTRAS.get(top)
+    return f"pip install 'heightnav[{extra}]'" if extra else f"pip install {top}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -672,6 +729,14 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except ModuleNotFoundError as err:
+        # an optional package (torch: the [train] extra; onnxruntime, rclpy, ...): say
+        # which, and the extra that brings it; a module of heightnav's own is a bug
+        if (err.name or "").startswith("heightnav"):
+            raise
+        print(f"heightnav {args.command}: error: this needs the package {err.name!r}, "
+              f"which is not installed ({_extra_for(err.name)})", file=sys.stderr)
+        return 2
     except (ConfigError, ValueError, RuntimeError, OSError) as err:
         # bad input, files, devices: a message, exit code 2. TypeError, KeyError and the
         # like are bugs: they keep their traceback

@@ -10,8 +10,8 @@ writes ``MODELS/NAME/``:
 - ``learning_curve.png`` and ``run/`` (config, scenario, ``progress.csv``, ``eval.csv``,
   the test records gzipped), enough to re-plot and to compare runs;
 
-and the weights-only copy of the run's final checkpoint (``MODELS/NAME/NAME.pt``, or
-``--weights PATH``, e.g. the package's ``src/heightnav/models/NAME.pt`` so that
+and the weights-only copy of the run's final checkpoint (``MODELS/NAME/NAME.npz``, or
+``--weights PATH``, e.g. the package's ``src/heightnav/models/NAME.npz`` so that
 ``--policy NAME`` finds it). The final checkpoint, not a selected one: the sweep
 evaluates every trial that way, so every row of its table follows one rule.
 """
@@ -29,6 +29,8 @@ from typing import Any
 
 import yaml
 
+from .modelfile import SUFFIX
+
 RUN_FILES = ("config.yaml", "scenario.yaml", "progress.csv", "eval.csv")
 NAME_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 
@@ -44,7 +46,7 @@ def ship_run(run_dir: str | Path, name: str, models_dir: str | Path = "models",
     ``command`` is the card's training command (default: ``heightnav train`` with the
     run's config). An existing card or weights file is refused unless ``overwrite``."""
     from .eval.plots import plot_learning_curve
-    from .rl.checkpoint import load_checkpoint, strip_checkpoint
+    from .rl.checkpoint import load_checkpoint, write_model_file
 
     run_dir = Path(run_dir)
     if not NAME_PATTERN.fullmatch(name):
@@ -64,14 +66,14 @@ def ship_run(run_dir: str | Path, name: str, models_dir: str | Path = "models",
         raise ShipError(f"{run_dir}: missing {', '.join(missing)}")
 
     dest = Path(models_dir) / name
-    weights_path = Path(weights) if weights is not None else dest / f"{name}.pt"
+    weights_path = Path(weights) if weights is not None else dest / f"{name}{SUFFIX}"
     taken = [str(p) for p in (dest / "README.md", weights_path) if p.exists()]
     if taken and not overwrite:
         raise ShipError(f"{', '.join(taken)} exist(s): a shipped model is never replaced "
                         "silently (--force replaces it)")
     (dest / "run").mkdir(parents=True, exist_ok=True)
     weights_path.parent.mkdir(parents=True, exist_ok=True)
-    strip_checkpoint(latest, weights_path)
+    write_model_file(latest, weights_path)
     for f in RUN_FILES:
         if (run_dir / f).exists():
             shutil.copy2(run_dir / f, dest / "run" / f)
@@ -145,7 +147,8 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
                test: dict[str, Any] | None, weights: Path, command: str,
                title: str | None = None) -> str:
     """The Markdown card of a shipped model (see the module docstring)."""
-    from .rl.checkpoint import SHIPPED_DIR, network_from_checkpoint
+    from .modelfile import SHIPPED_DIR
+    from .rl.checkpoint import network_from_checkpoint
 
     cfg, counters, runtime = ckpt["config"], ckpt.get("counters", {}), ckpt.get("runtime", {})
     net, _scenario = network_from_checkpoint(ckpt)
@@ -165,8 +168,9 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
     lines = [
         f"# {heading}",
         "",
-        f"- Weights: `{shown_path(weights)}` ({size_mb:.1f} MB, weights-only): the run's final "
-        f"checkpoint, update {counters.get('update', '?')} ({steps:,} env steps). No "
+        f"- Weights: `{shown_path(weights)}` ({size_mb:.1f} MB, a model file: weights, no "
+        f"optimizer): the run's final checkpoint, update {counters.get('update', '?')} "
+        f"({steps:,} env steps). No "
         "checkpoint selection: every trial of a sweep is shipped and tested this way.",
         f"- Network: `{cfg['policy']}` with {sizes}; {params:,} parameters.",
         f"- Training: scenario `{cfg['scenario']}`, seed {cfg['seed']}, "

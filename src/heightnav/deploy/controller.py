@@ -54,11 +54,10 @@ class Runtime(NamedTuple):
 
 
 def load_runtime(policy: str) -> Runtime:
-    """The run-time form of a policy file: an exported graph (.onnx via onnxruntime, .pt2
-    torch.export), or a checkpoint (the NumPy runtime for HEIGHT networks, torch for the
-    others)."""
-    from ..policies.height import HeightNet
-    from ..rl.checkpoint import load_policy
+    """The run-time form of a policy: an exported graph (.onnx via onnxruntime, .pt2
+    torch.export), a model file or shipped model name (the NumPy runtime: no torch), or a
+    training checkpoint (the NumPy runtime for HEIGHT networks, torch for the others)."""
+    import heightnav.modelfile as modelfile
 
     if str(policy).endswith(GRAPH_SUFFIXES):
         from .graph import GraphPolicy
@@ -70,24 +69,38 @@ def load_runtime(policy: str) -> Runtime:
             return int(a[0]), s
         return Runtime(act_graph, graph.initial_state(1), graph.scenario, graph.obs_keys,
                        graph.subgoal_lookahead)
+    if modelfile.shipped_model(str(policy)) or modelfile.is_model_file(policy):
+        from ..policies.numpy_nets import load_numpy_network
+
+        runtime, scenario = load_numpy_network(str(policy))
+        return _numpy_runtime(runtime, scenario)
+    from ..extras import require_torch
+
+    require_torch(f"policy {str(policy)!r} (a training checkpoint)")
+    from ..policies.height import HeightNet
+    from ..rl.checkpoint import load_policy
+
     net, scenario = load_policy(policy)
-    lookahead = float(getattr(net, "subgoal_lookahead", 0.0))
     if isinstance(net, HeightNet):
-        from .export import NumpyHeightPolicy
+        from ..policies.numpy_height import NumpyHeightPolicy
 
-        runtime = NumpyHeightPolicy.from_network(net)
-
-        def act(obs, state, start):
-            a, s = runtime.act(obs, state, np.array([start]))
-            return int(a[0]), s
-        return Runtime(act, runtime.initial_state(1), scenario, runtime.obs_keys, lookahead)
+        return _numpy_runtime(NumpyHeightPolicy.from_network(net), scenario)
     import torch
 
     def act_torch(obs, state, start):
         o = {k: torch.from_numpy(obs[k]) for k in net.obs_keys}
         a, _, _, s = net.act(o, state, torch.tensor([start]), deterministic=True)
         return int(a[0]), s
+    lookahead = float(getattr(net, "subgoal_lookahead", 0.0))
     return Runtime(act_torch, net.initial_state(1), scenario, tuple(net.obs_keys), lookahead)
+
+
+def _numpy_runtime(runtime: Any, scenario: Any) -> Runtime:
+    def act(obs, state, start):
+        a, s = runtime.act(obs, state, np.array([start]))
+        return int(a[0]), s
+    return Runtime(act, runtime.initial_state(1), scenario, tuple(runtime.obs_keys),
+                   float(getattr(runtime, "subgoal_lookahead", 0.0)))
 
 
 class SubgoalProvider:

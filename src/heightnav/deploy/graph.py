@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .runtime import PolicyStep, as_graph_inputs
+from ..policies.runtime import PolicyStep, as_graph_inputs
 
 GRAPH_FORMAT = "heightnav-graph-policy-v1"
 SUFFIXES = {"onnx": ".onnx", "pt2": ".pt2"}
@@ -186,7 +186,7 @@ def _is_torchscript(path: Path) -> bool:
 class GraphPolicy:
     """An exported policy (ONNX via onnxruntime, or a torch.export ``.pt2``) with the
     interface of
-    :class:`~heightnav.deploy.export.NumpyHeightPolicy`: ``step`` / ``act`` on NumPy
+    :class:`~heightnav.policies.numpy_height.NumpyHeightPolicy`: ``step`` / ``act`` on NumPy
     observation dicts."""
 
     def __init__(self, path: str | Path, threads: int = 1) -> None:

@@ -7,16 +7,16 @@ training run's seeds and from the validation seeds used during training (see
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 
 from ..config import scenario_names
-from ..rl.hardware import EVAL_THREADS, resolve_device, torch_threads
+from ..extras import has_torch, is_torch_module, require_torch
 from ..seeds import TEST_SEED_BASE
 from .metrics import SEVERE_FALLBACKS, summarize
 from .runner import run_episodes
@@ -29,6 +29,31 @@ TABLE_SCENARIOS = ("train", "less_crowded", "more_crowded", "less_constrained",
 GENERALIZATION_SCENARIOS = ("train", "social_force_crowd", "fast_crowd", "replay_eth",
                             "replay_hotel", "replay_univ", "replay_zara1", "replay_zara2")
 SCENARIO_GROUPS = {"all": TABLE_SCENARIOS, "generalization": GENERALIZATION_SCENARIOS}
+EVAL_THREADS = 1
+"""torch threads for evaluation: a batch of ~50 small networks gains little from more,
+and with every core busy (a training beside it) OpenMP's waiting threads made 2 threads
+40x slower than 1 on the 2-core dev machine (100 episodes: 3.5 s against 141 s)."""
+
+
+def _torch_threads(threads: int | None):
+    """``rl.hardware.torch_threads`` where torch is installed (the NumPy runtime of a
+    torch-free install has no torch threads to set)."""
+    if not has_torch():
+        return contextlib.nullcontext()
+    from ..rl.hardware import torch_threads
+
+    return torch_threads(threads)
+
+
+def _device(spec: str):
+    """The torch device of ``spec``, or None without torch (where only the CPU exists)."""
+    if has_torch():
+        from ..rl.hardware import resolve_device
+
+        return resolve_device(spec)
+    if spec.strip().lower() not in ("auto", "cpu"):
+        require_torch(f"device {spec!r}")
+    return None
 
 
 def scenario_list(text: str) -> list[str]:
@@ -42,13 +67,13 @@ def scenario_list(text: str) -> list[str]:
     return names
 
 
-def _build(policy: str, scenario: Any):
+def _build(policy: str, scenario: Any, runtime: str = "auto"):
     """(policy object, scenario config, label) for a registered name or a checkpoint
     (:func:`heightnav.policies.spec.resolve`)."""
     from ..policies.spec import resolve
 
     try:
-        r = resolve(policy, scenario)
+        r = resolve(policy, scenario, runtime=runtime)
     except FileNotFoundError as err:
         raise FileNotFoundError(f"--policy {err}") from None
     return r.policy, r.scenario, r.label
@@ -99,23 +124,24 @@ def check_placements(cfg: Any, seeds: np.ndarray, allow: bool = False) -> dict[s
 def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 500,
              seed_offset: int = 0, num_envs: int = 50, progress: bool = True,
              on_scenario=None, device: str = "cpu",
-             threads: int | None = EVAL_THREADS, allow_fallbacks: bool = False
-             ) -> dict[str, Any]:
+             threads: int | None = EVAL_THREADS, allow_fallbacks: bool = False,
+             runtime: str = "auto") -> dict[str, Any]:
     """Metrics per scenario plus per-episode records; ``on_scenario(results)`` is called
     after each finished scenario (e.g. to write partial results). ``device`` (cpu, cuda,
     auto) is where a network runs; planners and the simulator run on the CPU.
-    ``threads``: torch threads while it runs (:data:`~heightnav.rl.hardware.EVAL_THREADS`;
+    ``threads``: torch threads while it runs (:data:`EVAL_THREADS`;
     None keeps torch's setting). Every scenario's worlds are generated first and one
     whose test episodes often fall back to a default placement is refused
-    (:func:`check_placements`) unless ``allow_fallbacks``."""
-    with torch_threads(threads):
+    (:func:`check_placements`) unless ``allow_fallbacks``. ``runtime``: how a trained
+    network runs (``policies.spec.RUNTIMES``: torch where installed, else NumPy)."""
+    with _torch_threads(threads):
         return _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress,
-                         on_scenario, device, allow_fallbacks)
+                         on_scenario, device, allow_fallbacks, runtime)
 
 
 def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_scenario,
-              device, allow_fallbacks=False) -> dict[str, Any]:
-    dev = resolve_device(device)
+              device, allow_fallbacks=False, runtime="auto") -> dict[str, Any]:
+    dev = _device(device)
     if isinstance(scenarios, str):
         scenarios = scenario_list(scenarios)
     if episodes < 1:
@@ -132,11 +158,11 @@ def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_s
             raise FileNotFoundError(f"scenario {name!r}: not shipped and no such file")
     built = {}
     for name in scenarios:  # every scenario's worlds checked before any episode runs
-        built[name] = _build(policy, name)
+        built[name] = _build(policy, name, runtime)
         check_placements(built[name][1], seeds, allow_fallbacks)
     for name in scenarios:
         pol, cfg, label = built.pop(name)
-        if isinstance(pol, torch.nn.Module):
+        if dev is not None and is_torch_module(pol):
             pol = pol.to(dev)
         bar = None
         if progress:
@@ -187,7 +213,7 @@ def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success
     run with a ``mix``: the share-weighted mean over its worlds, as trained).
     ``metric``: success (highest success rate) or return. ``threads`` as in
     :func:`evaluate`."""
-    with torch_threads(threads):
+    with _torch_threads(threads):
         return _select_checkpoint(run_dir, last, metric, episodes, scenario, num_envs,
                                   progress)
 

@@ -59,7 +59,7 @@ def plot_learning_curve(run_csv: str | Path, out: str | Path,
                       label=f"success in {name}")
     ax_s.set_xlabel("environment steps")
     ax_s.set_ylabel("rate over recent training episodes")
-    ax_s.set_ylim(0, 1)
+    ax_s.set_ylim(-0.03, 1.03)  # a rate of 0 or 1 stays visible off the spines
     ax_s.legend(fontsize=8)
     ax_s.grid(alpha=0.3)
     config = Path(run_csv).parent / "config.yaml"
@@ -179,7 +179,7 @@ def plot_learning_curves(run_dirs: list[str | Path], out: str | Path,
             for ax, key in keys:
                 ax.plot(*_read_curve(csv_path, "timesteps", key), **style)
         title = "Learning curves (colour: network and size, line style: seed)"
-    ax_s.set_ylim(0, 1)
+    ax_s.set_ylim(-0.03, 1.03)  # a rate of 0 or 1 stays visible off the spines
     ax_s.set_ylabel("success rate (recent training episodes)")
     ax_r.set_ylabel("mean episode reward (recent training episodes)")
     for ax in (ax_s, ax_r):

@@ -11,9 +11,9 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-import torch
 
 from ..config import ScenarioConfig
+from ..extras import is_torch_module
 from ..sim.env import BatchedNavEnv
 
 # seeds that never collide with train / validation / test seeds (see heightnav.config)
@@ -37,6 +37,8 @@ class NetworkDriver:
         """The value estimates of the last call's observations (for viewers)."""
 
     def __call__(self, obs: dict[str, np.ndarray], episode_start: np.ndarray) -> np.ndarray:
+        import torch
+
         from ..policies.base import obs_to_tensors
 
         o = obs_to_tensors(obs, self.net.obs_keys, self.device)
@@ -46,6 +48,57 @@ class NetworkDriver:
                 self.deterministic)
         self.last_value = values.float().reshape(-1).cpu().numpy()
         return actions.cpu().numpy()
+
+
+class RuntimeDriver:
+    """Adapts a NumPy runtime (:mod:`heightnav.policies.numpy_nets`) to
+    ``driver(obs, episode_start) -> actions``, as :class:`NetworkDriver` does a torch
+    network: greedy, or sampled from ``rng`` (seed 0 unless given)."""
+
+    def __init__(self, runtime: Any, num_envs: int, deterministic: bool = True,
+                 scenario: ScenarioConfig | None = None,
+                 rng: np.random.Generator | None = None) -> None:
+        if scenario is not None and hasattr(runtime, "fit_scenario"):
+            runtime.fit_scenario(scenario)
+        self.net = runtime
+        self.state = runtime.initial_state(num_envs)
+        self.deterministic = deterministic
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.last_value = np.zeros(num_envs, np.float32)
+
+    def __call__(self, obs: dict[str, np.ndarray], episode_start: np.ndarray) -> np.ndarray:
+        out = self.net.step(obs, self.state, np.asarray(episode_start, bool))
+        self.state = out.state
+        if out.value is not None:
+            self.last_value = np.asarray(out.value, np.float32).reshape(-1)
+        if self.deterministic:
+            return out.logits.argmax(-1)
+        return sample_actions(out.logits, self.rng)
+
+
+def sample_actions(logits: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One action per row, drawn from the softmax of ``logits`` (B, A)."""
+    z = np.asarray(logits, np.float64)
+    p = np.exp(z - z.max(-1, keepdims=True))
+    cdf = np.cumsum(p / p.sum(-1, keepdims=True), axis=-1)
+    u = rng.random((len(z), 1))
+    return np.minimum((u > cdf).sum(-1), z.shape[-1] - 1)
+
+
+def is_network(policy: Any) -> bool:
+    """A learned network (torch or NumPy runtime), as opposed to a planner callable."""
+    return hasattr(policy, "obs_keys") and hasattr(policy, "initial_state")
+
+
+def network_driver(policy: Any, num_envs: int, deterministic: bool = True,
+                   bf16: bool = False, scenario: ScenarioConfig | None = None) -> Any:
+    """The driver of a network: :class:`NetworkDriver` for torch, else
+    :class:`RuntimeDriver`."""
+    if is_torch_module(policy):
+        return NetworkDriver(policy, num_envs, deterministic, bf16, scenario=scenario)
+    if bf16:
+        raise ValueError("bf16: a torch network's option; the NumPy runtime runs float32")
+    return RuntimeDriver(policy, num_envs, deterministic, scenario=scenario)
 
 
 def run_episodes(
@@ -62,7 +115,8 @@ def run_episodes(
 ) -> list[dict[str, Any]]:
     """Episode records (in seed order) of ``policy`` on ``seeds``.
 
-    ``policy`` is a network (:class:`RecurrentActorCritic`) or a planner callable
+    ``policy`` is a network (a torch :class:`RecurrentActorCritic` or a NumPy
+    runtime) or a planner callable
     ``policy(obs) -> actions``. ``shortest_paths`` adds each episode's A* start-goal
     length on the static map (``shortest_path``, for SPL). With ``allow_interrupt``,
     Ctrl-C returns the episodes finished so far (seed order, missing ones left out).
@@ -74,8 +128,8 @@ def run_episodes(
     from ..policies.astar import PlannerObservations
 
     env = BatchedNavEnv(scenario, num_envs, overrides=overrides, autoreset=False)
-    if hasattr(policy, "obs_keys") and isinstance(policy, torch.nn.Module):
-        drive = NetworkDriver(policy, num_envs, deterministic, bf16, scenario=env.cfg)
+    if is_network(policy):
+        drive = network_driver(policy, num_envs, deterministic, bf16, scenario=env.cfg)
         env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
     else:
         if hasattr(policy, "bind"):

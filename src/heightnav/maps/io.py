@@ -7,7 +7,7 @@ nav2_map_server / map_saver. :func:`load_map` reads it into an occupancy grid;
 :func:`occupancy_to_rects` covers the occupied cells exactly with non-overlapping
 axis-aligned rectangles, the obstacle form the simulator's collision test, raycaster and
 ORCA polygons use (``(cx, cy, half_w, half_h, angle)`` rows). This module lives beside
-the map data and depends on numpy, scipy, yaml and imageio only; the layout of map-based
+the map data and depends on numpy, numba, yaml and imageio only; the layout of map-based
 scenarios in the simulator frame is :mod:`heightnav.maps.layout`.
 """
 
@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from numba import njit
 
 
 class MapError(ValueError):
@@ -148,15 +149,50 @@ def _finite_number(value: object) -> bool:
 
 def clean_occupancy(occupied: np.ndarray, min_cells: int) -> np.ndarray:
     """Drop occupied blobs (8-connected) with fewer than ``min_cells`` cells."""
-    from scipy import ndimage
+    occ = np.ascontiguousarray(occupied, dtype=np.bool_)
+    if occ.ndim != 2:
+        raise MapError(f"an occupancy grid is 2-D, not {occ.ndim}-D")
+    return _keep_large_blobs(occ, int(min_cells))
 
-    labels, count = ndimage.label(occupied, structure=np.ones((3, 3), bool))
-    if count == 0:
-        return occupied.copy()
-    sizes = np.bincount(labels.ravel())
-    keep = sizes >= min_cells
-    keep[0] = False  # label 0 is the free space
-    return keep[labels]
+
+@njit(cache=True)
+def _root(parent: np.ndarray, x: int) -> int:
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]  # path halving
+        x = parent[x]
+    return x
+
+
+@njit(cache=True)
+def _keep_large_blobs(occ: np.ndarray, min_cells: int) -> np.ndarray:
+    """Union-find over the occupied cells, each joined to its occupied neighbours left,
+    up-left, up and up-right (8-connectivity); cells of blobs >= min_cells are kept."""
+    rows, cols = occ.shape
+    parent = np.arange(rows * cols, dtype=np.int32)
+    for r in range(rows):
+        for c in range(cols):
+            if not occ[r, c]:
+                continue
+            here = _root(parent, r * cols + c)
+            for dr, dc in ((0, -1), (-1, -1), (-1, 0), (-1, 1)):
+                rr, cc = r + dr, c + dc
+                if 0 <= rr and 0 <= cc < cols and occ[rr, cc]:
+                    other = _root(parent, rr * cols + cc)
+                    if other != here:
+                        lo, hi = min(here, other), max(here, other)
+                        parent[hi] = lo
+                        here = lo
+    size = np.zeros(rows * cols, np.int32)
+    for r in range(rows):
+        for c in range(cols):
+            if occ[r, c]:
+                size[_root(parent, r * cols + c)] += 1
+    keep = np.zeros((rows, cols), np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            if occ[r, c] and size[_root(parent, r * cols + c)] >= min_cells:
+                keep[r, c] = True
+    return keep
 
 
 def occupancy_to_rects(grid: OccupancyMap, occupied: np.ndarray | None = None) -> np.ndarray:

@@ -16,6 +16,7 @@ from functools import partial
 from typing import Any
 
 from .astar import AStarPurePursuit
+from .catalog import HEIGHT_SWITCHES, NETWORK_SENSORS, NETWORKS
 from .planners import DWA, ORCAPlanner, SocialForce
 from .reference_planners import DWAReference, ORCAReference
 from .simple import GoalSeeker, StandStill
@@ -27,10 +28,8 @@ def _network_registry() -> dict[str, Any]:
     from .height import HeightNet
 
     return {
-        "height": HeightNet,
-        "height_no_attn": partial(HeightNet, hh_attention=False, rh_attention=False),
-        "height_rh": partial(HeightNet, hh_attention=False, rh_attention=True),
-        "height_hh": partial(HeightNet, hh_attention=True, rh_attention=False),
+        **{name: partial(HeightNet, **switches) if switches else HeightNet
+           for name, switches in HEIGHT_SWITCHES.items()},
         "homogat": HomoGAT,
         "dsrnn": DSRNN,
         "dsrnn_circles": DSRNNCircles,
@@ -39,12 +38,22 @@ def _network_registry() -> dict[str, Any]:
     }
 
 
-NETWORKS = ("height", "height_no_attn", "height_rh", "height_hh", "homogat", "dsrnn",
-            "dsrnn_circles", "astar_cnn", "drl_vo")
 PLANNERS = {"goal_seeker": GoalSeeker, "dwa": DWA, "orca": ORCAPlanner,
             "social_force": SocialForce, "astar": AStarPurePursuit,
             "dwa_reference": DWAReference, "orca_reference": ORCAReference,
             "stand_still": StandStill}
+
+PLANNER_SUMMARIES = {
+    "goal_seeker": "heads for the goal, ignores everyone (the demo's fallback)",
+    "dwa": "dynamic window approach, heightnav's tuned costs",
+    "orca": "the robot as an ORCA agent (the simulator's ORCA kernel)",
+    "social_force": "the robot as a social-force agent (Helbing-Molnar)",
+    "astar": "A* on the static map + pure pursuit; ignores humans",
+    "dwa_reference": "the paper's DWA baseline as the authors ran it",
+    "orca_reference": "the paper's ORCA baseline as the authors ran it",
+    "stand_still": "never moves: the collisions no policy can be blamed for",
+}
+"""One line per planner, for ``heightnav models``."""
 
 
 def names() -> list[str]:
@@ -65,9 +74,7 @@ def network_class(name: str) -> Any:
 def sensor_overrides(name: str) -> dict[str, Any]:
     """Scenario overrides a policy needs (e.g. obstacle circles for DS-RNN)."""
     if name in NETWORKS:
-        cls = network_class(name)
-        cls = getattr(cls, "func", cls)
-        return dict(cls.sensor_overrides)
+        return dict(NETWORK_SENSORS.get(name, {}))
     if name in PLANNERS:
         return dict(getattr(PLANNERS[name], "sensor_overrides", {}))
     return {}

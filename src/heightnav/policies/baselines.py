@@ -38,6 +38,7 @@ from .base import (
     robot_frame,
     robot_human_attention,
 )
+from .catalog import NETWORK_SENSORS
 from .gru import MaskedGRU
 
 
@@ -105,7 +106,7 @@ class DSRNNCircles(RecurrentActorCritic):
     the authors trained for Table II."""
 
     obs_keys = ("robot", "humans", "human_mask", "obstacle_circles", "obstacle_circle_mask")
-    sensor_overrides = {"sensors.obstacle_circles": True}
+    sensor_overrides = NETWORK_SENSORS["dsrnn_circles"]
     trim_padding = True
     """Skip circle slots that are padding in every row (same output; False for tests and
     benchmarks/dsrnn_padding.py)."""
@@ -185,7 +186,7 @@ class DSRNN(RecurrentActorCritic):
     """
 
     obs_keys = ("robot", "humans", "human_mask", "obstacle_vertices", "obstacle_vertex_mask")
-    sensor_overrides = {"sensors.obstacle_vertices": True}
+    sensor_overrides = NETWORK_SENSORS["dsrnn"]
 
     def __init__(self, scenario: str | ScenarioConfig = "train", node_rnn_size: int = 128,
                  edge_rnn_size: int = 128, edge_embed_size: int = 64,
@@ -326,7 +327,7 @@ class AStarCNN(RecurrentActorCritic):
     """
 
     obs_keys = ("robot", "lidar", "waypoints")
-    sensor_overrides = {"sensors.lidar_with_humans": True}
+    sensor_overrides = NETWORK_SENSORS["astar_cnn"]
     num_waypoints = 6
 
     def __init__(self, scenario: str | ScenarioConfig = "train", lidar_scale: float = 5.0,
@@ -355,7 +356,7 @@ class DRLVO(RecurrentActorCritic):
     ours: three 3x3 stride-2 convolutions (16/32/32) and 64 numbers per input."""
 
     obs_keys = ("robot", "lidar", "human_grid", "subgoal")
-    sensor_overrides = {"sensors.lidar_with_humans": True, "sensors.occupancy_grid": True}
+    sensor_overrides = NETWORK_SENSORS["drl_vo"]
 
     def __init__(self, scenario: str | ScenarioConfig = "train", lidar_scale: float = 5.0,
                  hidden_size: int = 128, head_sizes: tuple[int, ...] = (256, 256)) -> None:

@@ -35,9 +35,7 @@ from .base import (
     robot_frame,
     robot_human_attention,
 )
-
-PADDING_VALUE = 15.0
-"""What the authors' observation puts in an empty human slot (every component)."""
+from .catalog import PADDING_VALUE
 
 
 def masked_sum(x: Tensor, mask: Tensor) -> Tensor:

@@ -3,7 +3,9 @@
 A checkpoint is a ``torch.save`` dict with ``format == "heightnav-checkpoint"``; it is
 loaded with ``weights_only=True`` (no arbitrary pickles). It holds the full training
 config, the resolved scenario, the network weights, the optimizer, the schedule
-counters, RNG states and the reward normalizer.
+counters, RNG states and the reward normalizer. Released models are model files
+(:mod:`heightnav.modelfile`, ``.npz``, no torch needed); :func:`load_checkpoint` reads
+them too, as a checkpoint with weights only.
 """
 
 from __future__ import annotations
@@ -14,11 +16,15 @@ from typing import Any
 
 import torch
 
+import heightnav.modelfile as modelfile
+
+from ..modelfile import ModelFileError
+
 FORMAT = "heightnav-checkpoint"
 VERSION = 1
 
 
-class CheckpointError(RuntimeError):
+class CheckpointError(ModelFileError):
     """A checkpoint file is missing, truncated, foreign or from another version."""
 
 
@@ -42,8 +48,8 @@ def save_checkpoint(data: dict[str, Any], path: str | Path) -> Path:
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    """A checkpoint's contents: from a file, a run folder (its latest) or the name of a
-    model shipped in the package (``height``)."""
+    """A checkpoint's contents: from a file, a run folder (its latest), a model file
+    (weights only) or the name of a model shipped in the package (``height``)."""
     shipped = None if Path(path).exists() else shipped_checkpoint(str(path))
     path = Path(shipped or path)
     if path.is_dir():
@@ -53,6 +59,8 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
         path = latest
     if not path.exists():
         raise CheckpointError(f"checkpoint {str(path)!r}: no such file")
+    if modelfile.is_model_file(path):
+        return checkpoint_of_model_file(modelfile.load_model_file(path))
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises many types for a bad file; say it plainly
@@ -114,6 +122,22 @@ def network_from_checkpoint(data: dict[str, Any], path: str | Path = "<memory>")
     return net.eval(), scenario
 
 
+def checkpoint_of_model_file(model: modelfile.ModelFile) -> dict[str, Any]:
+    """A model file's contents in the checkpoint layout (weights as tensors)."""
+    return {"format": FORMAT, "version": VERSION, "config": model.config,
+            "scenario": model.scenario, "counters": model.counters,
+            "model": {k: torch.from_numpy(v.copy()) for k, v in model.weights.items()}}
+
+
+def write_model_file(src: str | Path, dst: str | Path) -> Path:
+    """A checkpoint's network as a model file (``.npz``: config, scenario, weights,
+    counters; no optimizer or RNG): what ships and what ``eval`` / ``demo`` need."""
+    data = load_checkpoint(src)
+    weights = {k: v.detach().float().cpu().numpy() for k, v in data["model"].items()}
+    return modelfile.save_model_file(dst, data["config"], data["scenario"], weights,
+                                     data.get("counters"))
+
+
 def strip_checkpoint(src: str | Path, dst: str | Path) -> Path:
     """A weights-only copy (config, scenario, weights, counters; no optimizer or RNG):
     what ships with the package and what ``heightnav eval`` / ``demo`` need."""
@@ -122,17 +146,11 @@ def strip_checkpoint(src: str | Path, dst: str | Path) -> Path:
     return save_checkpoint(keep, dst)
 
 
-SHIPPED_DIR = Path(__file__).resolve().parent.parent / "models"
-
-
 def shipped_checkpoint(name: str = "height") -> Path | None:
-    """The trained checkpoint shipped inside the package, if any."""
-    if not name or "/" in name or "\\" in name or name.startswith("."):
-        return None  # a path, not a name
-    path = SHIPPED_DIR / f"{name}.pt"
-    return path if path.exists() else None
+    """The model file shipped inside the package under ``name``, if any."""
+    return modelfile.shipped_model(name)
 
 
 def shipped_names() -> list[str]:
     """Names of the trained models shipped in the package (``--policy NAME``)."""
-    return sorted(p.stem for p in SHIPPED_DIR.glob("*.pt"))
+    return modelfile.shipped_names()

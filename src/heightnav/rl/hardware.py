@@ -78,12 +78,6 @@ def measure_bf16_gain(step, repeats: int = 3) -> float:
     return times[False] / times[True]
 
 
-EVAL_THREADS = 1
-"""torch threads for evaluation: a batch of ~50 small networks gains little from more,
-and with every core busy (a training beside it) OpenMP's waiting threads made 2 threads
-40x slower than 1 on the 2-core dev machine (100 episodes: 3.5 s against 141 s)."""
-
-
 @contextmanager
 def torch_threads(threads: int | None) -> Iterator[None]:
     """Run the block with ``threads`` intra-op torch threads, then restore the setting

@@ -51,6 +51,13 @@ class StepView:
     reward_terms: dict[str, float] = field(default_factory=dict)
 
 
+def _numpy(value: Any) -> np.ndarray:
+    """A torch tensor or a NumPy array (the two runtimes' attention weights) as NumPy."""
+    if hasattr(value, "detach"):
+        return value.detach().float().cpu().numpy()
+    return np.asarray(value)
+
+
 def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
                  on_step: Callable[[StepView], None] | None = None,
                  on_reward: Callable[[StepView], None] | None = None) -> dict[str, Any]:
@@ -68,12 +75,12 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
         raise ValueError("play_episode needs a BatchedNavEnv with num_envs=1")
     env.autoreset = False
     driver = None
-    is_network = hasattr(policy, "obs_keys") and hasattr(policy, "initial_state")
-    if is_network:
-        from ..eval.runner import NetworkDriver
+    from ..eval.runner import is_network, network_driver
+
+    if is_network(policy):
         from ..policies.astar import PlannerObservations
 
-        driver = NetworkDriver(policy, 1, deterministic=True, scenario=env.cfg)
+        driver = network_driver(policy, 1, deterministic=True, scenario=env.cfg)
         env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
     elif hasattr(policy, "bind"):
         policy.bind(env)
@@ -85,7 +92,7 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
         view = StepView(k, env, obs)
         if driver is not None:
             actions = driver(obs, start)
-            view.attention = {key: val[0].float().numpy()
+            view.attention = {key: np.asarray(_numpy(val)[0], np.float32)
                               for key, val in getattr(policy, "last_attention", {}).items()
                               if key in ("rh", "hh")} or None
             view.value = float(driver.last_value[0])

@@ -54,8 +54,8 @@ def write_page(episodes: list[dict[str, Any]], out: str | Path,
 
 def record(policy_spec: str, scenario: str, seeds: Sequence[int],
            overrides: list[str] | None = None, label: str | None = None,
-           expected: dict[int, str] | None = None, progress: bool = False
-           ) -> list[dict[str, Any]]:
+           expected: dict[int, str] | None = None, progress: bool = False,
+           runtime: str = "auto") -> list[dict[str, Any]]:
     """Record ``seeds`` of ``policy_spec`` (registered name or checkpoint) on ``scenario``.
 
     ``expected`` maps seeds to the outcome an evaluation reported; a replay that ends
@@ -63,7 +63,7 @@ def record(policy_spec: str, scenario: str, seeds: Sequence[int],
     or the evaluation ran other settings)."""
     from ..policies.spec import resolve
 
-    r = resolve(policy_spec, scenario, overrides)
+    r = resolve(policy_spec, scenario, overrides, runtime=runtime)
     policy, env, name = r.policy, r.env, r.name
     label = label or (name if name == policy_spec else f"{name}:{Path(policy_spec).name}")
     scen = Path(scenario).stem if Path(scenario).suffix else scenario

@@ -26,7 +26,8 @@ def height_arrays(net: Any, scenario: dict[str, Any] | None = None
                   ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """(actor weights, header) of a :class:`~heightnav.policies.height.HeightNet`: what
     the .npz holds and :class:`NumpyHeightPolicy` runs."""
-    from ..policies.height import PADDING_VALUE, HeightNet
+    from .catalog import PADDING_VALUE
+    from .height import HeightNet
 
     if not isinstance(net, HeightNet):
         raise ValueError(f"the NumPy runtime runs HEIGHT networks and their ablations, "

@@ -1,0 +1,31 @@
+"""What the registry knows of each learned network without building it (no torch): the
+names, the HEIGHT ablations' switches and the sensors each network needs. The torch
+networks (:mod:`heightnav.policies.height`, :mod:`heightnav.policies.baselines`) and the
+NumPy runtime (:mod:`heightnav.policies.numpy_nets`) both read it."""
+
+from __future__ import annotations
+
+from typing import Any
+
+HEIGHT_SWITCHES: dict[str, dict[str, bool]] = {
+    "height": {},
+    "height_no_attn": {"hh_attention": False, "rh_attention": False},
+    "height_rh": {"hh_attention": False, "rh_attention": True},
+    "height_hh": {"hh_attention": True, "rh_attention": False},
+}
+"""The HEIGHT family: each name's attention switches (paper Sec. V-C)."""
+
+PADDING_VALUE = 15.0
+"""What the authors' observation puts in an empty human slot (every component):
+HEIGHT's ``sum_padding`` ablation."""
+
+NETWORK_SENSORS: dict[str, dict[str, Any]] = {
+    "dsrnn": {"sensors.obstacle_vertices": True},
+    "dsrnn_circles": {"sensors.obstacle_circles": True},
+    "astar_cnn": {"sensors.lidar_with_humans": True},
+    "drl_vo": {"sensors.lidar_with_humans": True, "sensors.occupancy_grid": True},
+}
+"""Scenario overrides a network needs beyond the default sensors."""
+
+NETWORKS: tuple[str, ...] = (*HEIGHT_SWITCHES, "homogat", "dsrnn", "dsrnn_circles",
+                             "astar_cnn", "drl_vo")
