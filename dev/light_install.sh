@@ -5,7 +5,8 @@
 # the install time, the venv's size and each command's time; fails if torch got in or
 # a command fails.
 #
-#   bash dev/light_install.sh               # pip install . (a wheel built from the checkout)
+#   bash dev/light_install.sh               # python -m build (wheel + sdist), twine check,
+#                                           # then pip install of that wheel
 #   bash dev/light_install.sh --editable    # pip install -e .
 #   bash dev/light_install.sh --editable --warm-cache   # CI: the kernels the suite compiled
 #
@@ -31,12 +32,20 @@ py="$tmp/venv/bin/python"
 "$py" -m pip install -q --upgrade pip >/dev/null 2>&1 || true
 now() { date +%s.%N; }
 secs() { python -c "print(f'{$2 - $1:.1f}')"; }
-t0=$(now)
-if [[ "$mode" == "--editable" ]]; then
-  "$py" -m pip install -q "${lock[@]}" -e "$root"
-else
-  "$py" -m pip install -q "${lock[@]}" "$root"
+target=(-e "$root")
+if [[ "$mode" != "--editable" ]]; then
+  # the release artefacts, built and checked in a venv of their own (not measured)
+  python -m venv "$tmp/tools"
+  "$tmp/tools/bin/python" -m pip install -q build twine
+  "$tmp/tools/bin/python" -m build -q --outdir "$tmp/dist" "$root" >/dev/null
+  "$tmp/tools/bin/python" -m twine check --strict "$tmp/dist"/*
+  models=$(python -c "import sys, zipfile; print(sum(n.startswith('heightnav/models/') and n.endswith('.npz') for n in zipfile.ZipFile(sys.argv[1]).namelist()))" "$tmp/dist"/*.whl)
+  shipped=$(ls "$root"/src/heightnav/models/*.npz | wc -l)
+  [[ "$models" == "$shipped" ]] || { echo "the wheel holds $models of $shipped models" >&2; exit 1; }
+  target=("$tmp/dist"/*.whl)
 fi
+t0=$(now)
+"$py" -m pip install -q "${lock[@]}" "${target[@]}"
 t1=$(now)
 if "$py" -c "import torch" >/dev/null 2>&1; then
   echo "dev/light_install.sh: torch was installed by the base install" >&2

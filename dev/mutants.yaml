@@ -282,3 +282,23 @@
   find: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, -math.pi, math.pi)"
   replace: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, 0.0, math.pi)"
   tests: [tests/test_env.py::test_without_a_start_goal_box_the_goal_is_any_direction_at_the_set_distance]
+- id: numpy-runtime-softmax-over-padding
+  file: src/heightnav/policies/numpy_nets.py
+  find: "return e / e.sum(-1, keepdims=True) * mask"
+  replace: "return e / e.sum(-1, keepdims=True)"
+  tests: [tests/test_numpy_runtime.py::test_numpy_masked_softmax_equals_torch_s_including_rows_with_nothing_visible]
+- id: numpy-dsrnn-padding-keeps-state
+  file: src/heightnav/policies/numpy_nets.py
+  find: "        spatial_h = spatial_h * mask[..., None]  # padding keeps no state"
+  replace: "        spatial_h = spatial_h  # padding keeps no state"
+  tests: [tests/test_numpy_runtime.py::test_numpy_runtime_equals_the_torch_network_on_recorded_observations]
+- id: map-blobs-four-of-eight-neighbours
+  file: src/heightnav/maps/io.py
+  find: "for dr, dc in ((0, -1), (-1, -1), (-1, 0), (-1, 1)):"
+  replace: "for dr, dc in ((0, -1), (-1, 0)):"
+  tests: [tests/test_maps.py::test_clean_occupancy_equals_a_flood_fill_on_random_grids]
+- id: auto-runtime-needs-torch
+  file: src/heightnav/policies/spec.py
+  find: "if runtime == \"numpy\" or (runtime == \"auto\" and not has_torch()):"
+  replace: "if runtime == \"numpy\":"
+  tests: [tests/test_light_install.py::test_the_commands_run_without_torch_and_training_says_what_to_install]

@@ -202,3 +202,49 @@ def test_every_command_has_help_with_defaults_and_a_version(capsys):
     text = " ".join(capsys.readouterr().out.split())
     assert "frames per second (default: 10)" in text
     assert "the episode's seed (default: 0)" in text
+
+
+def test_every_flag_of_every_command_has_help_text():
+    import argparse
+
+    from heightnav.cli import build_parser
+
+    missing = []
+
+    def walk(parser, path):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    walk(sub, [*path, name])
+            elif not isinstance(action, argparse._HelpAction) and not action.help:
+                missing.append(f"{' '.join(path)} {action.option_strings or action.dest}")
+
+    walk(build_parser(), ["heightnav"])
+    assert not missing, missing
+
+
+def test_models_lists_every_shipped_model_and_planner(capsys):
+    from heightnav.cli import main
+    from heightnav.modelfile import shipped_names
+    from heightnav.policies import PLANNERS
+
+    assert main(["models"]) == 0
+    out = capsys.readouterr().out
+    rows = {line.split()[0] for line in out.splitlines() if line.startswith("  ")}
+    assert rows == set(shipped_names()) | set(PLANNERS)
+    assert "height_robust    height" in out  # a model's network beside its name
+
+
+def test_plot_curve_writes_beside_the_run(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    from heightnav.cli import main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(Path(__file__).resolve().parents[1] / "models" / "height" / "run" /
+                "progress.csv", run / "progress.csv")
+    assert main(["plot-curve", str(run)]) == 0
+    assert (run / "learning_curve.png").stat().st_size > 0
+    assert not (tmp_path / "learning_curve.png").exists()

@@ -561,7 +561,7 @@ def test_a_first_kernel_call_that_compiles_is_announced(capsys, monkeypatch):
     for _ in range(2):
         env.reset(seed=0)
         env.step(np.zeros(2, np.int64))
-    assert armed == ["scenario 'train'", "scenario 'train'"]
+    assert armed == ["scenario 'train' (reset)", "scenario 'train' (step)"]
 
 
 def test_obstacle_circles_of_a_previous_world_never_linger():

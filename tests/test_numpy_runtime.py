@@ -126,3 +126,19 @@ def test_shipped_models_are_model_files_and_the_checkpoint_loader_reads_them():
     header = modelfile.read_header(modelfile.shipped_model("homogat"))
     assert data["config"] == header["config"]
     assert all(isinstance(v, torch.Tensor) for v in data["model"].values())
+
+
+def test_numpy_masked_softmax_equals_torch_s_including_rows_with_nothing_visible():
+    """The runtime's masked softmax is the networks' (``policies.base.masked_softmax``):
+    masked entries weigh 0 and a row with nothing visible is all zeros (not uniform)."""
+    from heightnav.policies.base import masked_softmax
+    from heightnav.policies.numpy_nets import _masked_softmax
+
+    rng = np.random.default_rng(0)
+    scores = rng.normal(size=(64, 11)).astype(np.float32) * 4
+    mask = rng.random((64, 11)) < 0.4
+    mask[:5] = False  # nothing visible
+    got = _masked_softmax(scores, mask)
+    want = masked_softmax(torch.from_numpy(scores), torch.from_numpy(mask)).numpy()
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    assert not got[:5].any() and np.allclose(got[5:].sum(-1)[mask[5:].any(-1)], 1.0)

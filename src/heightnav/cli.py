@@ -477,7 +477,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     d = sub.add_parser("demo", help="run one episode and write a GIF")
-    d.add_argument("--scenario", default="train")
+    d.add_argument("--scenario", default="train", help="shipped name or YAML path")
     d.add_argument("--seed", type=argtypes.seed, default=0, help="the episode's seed")
     d.add_argument("--out", type=argtypes.out_file(*VIDEO_SUFFIXES),
                    default="heightnav_demo.gif", help="the episode as .gif, .mp4 or .png")
@@ -523,7 +523,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scenario overrides (with --policy)")
     v.add_argument("--runtime", default="auto", choices=RUNTIMES, help=RUNTIME_HELP)
     v.add_argument("--title", default="heightnav episodes", help="the page's title")
-    v.add_argument("--out", type=argtypes.out_file(".html"), default="episodes.html")
+    v.add_argument("--out", type=argtypes.out_file(".html"), default="episodes.html",
+                   help="the page (one self-contained HTML file)")
     v.set_defaults(func=_cmd_view)
 
     t = sub.add_parser("train", help="train a network with recurrent PPO")
@@ -550,8 +551,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="pick the best of the run's last checkpoints (validation seeds)")
     e.add_argument("--last", type=argtypes.positive, default=5,
                    help="with --checkpoints: how many")
-    e.add_argument("--select", default="success", choices=["success", "return"])
-    e.add_argument("--select-episodes", type=argtypes.positive, default=200)
+    e.add_argument("--select", default="success", choices=["success", "return"],
+                   help="with --checkpoints: what picks the best one")
+    e.add_argument("--select-episodes", type=argtypes.positive, default=200,
+                   help="with --checkpoints: validation episodes per checkpoint")
     e.add_argument("--save-failures", default=None, metavar="DIR",
                    help="render failed episodes into DIR: a GIF each and one viewer page "
                         "(failures.html)")
@@ -574,7 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the results' name in reports (default: the JSON file's name)")
     e.add_argument("--csv", type=argtypes.out_file(".csv"), default=None,
                    help="write per-episode records")
-    e.add_argument("--no-progress", action="store_true")
+    e.add_argument("--no-progress", action="store_true", help="no progress bars")
     e.add_argument("--allow-fallbacks", action="store_true",
                    help="evaluate a scenario even when over 1%% of its test episodes "
                         "cannot be generated as written (start/goal or crowd placement "
@@ -624,7 +627,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     ros = sub.add_parser("ros", help="ROS 2: 'run' the policy node, a simulator 'bridge', "
                          "or the 'scan-filter' that removes map returns from a LiDAR scan")
-    ros.add_argument("mode", choices=["run", "bridge", "scan-filter"])
+    ros.add_argument("mode", choices=["run", "bridge", "scan-filter"],
+                     help="run: the policy node; bridge: the simulator as ROS topics; "
+                          "scan-filter: LiDAR returns on the map removed")
     ros.add_argument("--policy", default=None,
                      help="run: checkpoint, or an exported .onnx / .pt2 policy")
     ros.add_argument("--map", default=None, help="run, scan-filter: map_server YAML of the "
@@ -653,20 +658,23 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_plot_curve)
 
     b = sub.add_parser("bench", help="benchmarks: simulator, networks, planners, trainer")
-    b.add_argument("what", choices=["sim", "policy", "planners", "train"])
+    b.add_argument("what", choices=["sim", "policy", "planners", "train"],
+                   help="sim: env-steps/s; policy: network latency; planners: cost per "
+                        "env-step; train: trainer env-steps/s")
     b.add_argument("--config", default=None,
                    help="train: training YAML or shipped name (default: height)")
     b.add_argument("--updates", type=argtypes.positive, default=8,
                    help="train: timed PPO updates")
     b.add_argument("--names", default=None, help="policy: comma-separated networks (all)")
-    b.add_argument("--scenario", default="train")
+    b.add_argument("--scenario", default="train", help="the world benchmarked")
     b.add_argument("--batch-sizes", type=argtypes.int_list(1), default="1,16,64,256",
                    help="sim: env batch sizes; policy: forward batch sizes (e.g. 1,64,256)")
     b.add_argument("--steps", type=argtypes.positive, default=60000,
                    help="env-steps to time per batch size (at least 20 batch steps)")
     b.add_argument("--no-reference", action="store_true",
                    help="skip the reference-style (pyrvo + PyBullet) stepping")
-    b.add_argument("--reference-steps", type=argtypes.positive, default=300)
+    b.add_argument("--reference-steps", type=argtypes.positive, default=300,
+                   help="sim: env-steps of the reference-style stepping")
     b.set_defaults(func=_cmd_bench)
 
     sw = sub.add_parser("sweep", help="a grid of training runs: resumable, evaluated, "
@@ -674,7 +682,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("target", help="sweep spec YAML (with --out), or a sweep folder")
     sw.add_argument("--out", default=None, help="folder of the sweep (one run folder per trial)")
     sw.add_argument("--status", action="store_true", help="print the trials' table and exit")
-    sw.add_argument("--backend", default="local", choices=["local", "ray"])
+    sw.add_argument("--backend", default="local", choices=["local", "ray"],
+                    help="local: subprocesses on this machine; ray: a Ray cluster")
     sw.add_argument("--address", default=None, help="ray: address of a running cluster")
     sw.add_argument("--max-parallel", type=argtypes.positive, default=1,
                     help="trials at once")

@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -70,11 +71,17 @@ def save_model_file(path: str | Path, config: dict[str, Any], scenario: dict[str
             "counters": counters or {}}
     header = np.frombuffer(json.dumps(meta, default=_plain).encode(), np.uint8)
     arrays = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in weights.items()}
+    return atomic_write(path, lambda f: np.savez(f, **{META_KEY: header}, **arrays))
+
+
+def atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> Path:
+    """``write(file)`` into a temp file beside ``path``, synced, then renamed to it: an
+    interrupted write never leaves a half file under the final name."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{SUFFIX}")
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
     try:
         with open(tmp, "wb") as f:
-            np.savez(f, **{META_KEY: header}, **arrays)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)

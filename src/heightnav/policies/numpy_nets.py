@@ -251,8 +251,8 @@ class NumpyHomoGAT(NumpyNetwork):
         return _mlp(out[:, 0], self.merge)
 
 
-class NumpyAStarCNN(NumpyNetwork):
-    obs_keys = ("robot", "lidar", "waypoints")
+class _NumpyLidarNetwork(NumpyNetwork):
+    """A network with the lidar CNN (``cnn`` -> ``lidar_out``) and a state MLP."""
 
     def __init__(self, weights: _Weights, kwargs: dict[str, Any], cfg: ScenarioConfig) -> None:
         super().__init__(weights, kwargs, cfg)
@@ -260,28 +260,30 @@ class NumpyAStarCNN(NumpyNetwork):
         self.cnn = weights.conv("cnn")
         self.lidar_out = weights.mlp("lidar_out")
         self.state_embed = weights.mlp("state_embed")
+
+    def _lidar(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return _mlp(_conv1d_relu_stack(obs["lidar"] / self.lidar_scale, self.cnn),
+                    self.lidar_out)
+
+
+class NumpyAStarCNN(_NumpyLidarNetwork):
+    obs_keys = ("robot", "lidar", "waypoints")
 
     def encode(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         robot_raw = obs["robot"]
         robot, _ = _robot_frame(robot_raw, None)
         wp = _points_in_robot_frame(robot_raw, obs["waypoints"], absolute=True)
         state = np.concatenate([robot, wp.reshape(len(wp), -1) / self.lidar_scale], axis=-1)
-        lidar = _mlp(_conv1d_relu_stack(obs["lidar"] / self.lidar_scale, self.cnn),
-                     self.lidar_out)
-        return np.concatenate([lidar, _mlp(state, self.state_embed)], axis=-1)
+        return np.concatenate([self._lidar(obs), _mlp(state, self.state_embed)], axis=-1)
 
 
-class NumpyDRLVO(NumpyNetwork):
+class NumpyDRLVO(_NumpyLidarNetwork):
     obs_keys = ("robot", "lidar", "human_grid", "subgoal")
 
     def __init__(self, weights: _Weights, kwargs: dict[str, Any], cfg: ScenarioConfig) -> None:
         super().__init__(weights, kwargs, cfg)
-        self.lidar_scale = float(kwargs.get("lidar_scale", 5.0))
         self.grid_cnn = weights.conv("grid_cnn")
         self.grid_out = weights.mlp("grid_out")
-        self.cnn = weights.conv("cnn")
-        self.lidar_out = weights.mlp("lidar_out")
-        self.state_embed = weights.mlp("state_embed")
 
     def encode(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         robot_raw = obs["robot"]
@@ -289,9 +291,7 @@ class NumpyDRLVO(NumpyNetwork):
         sub = _points_in_robot_frame(robot_raw, obs["subgoal"][:, None, :], absolute=True)
         state = _mlp(np.concatenate([robot, sub[:, 0]], axis=-1), self.state_embed)
         grid = _mlp(_conv2d_relu_stack(obs["human_grid"], self.grid_cnn), self.grid_out)
-        lidar = _mlp(_conv1d_relu_stack(obs["lidar"] / self.lidar_scale, self.cnn),
-                     self.lidar_out)
-        return np.concatenate([grid, lidar, state], axis=-1)
+        return np.concatenate([grid, self._lidar(obs), state], axis=-1)
 
 
 class NumpyDSRNN(NumpyNetwork):

@@ -10,7 +10,6 @@ them too, as a checkpoint with weights only.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
@@ -31,20 +30,8 @@ class CheckpointError(ModelFileError):
 def save_checkpoint(data: dict[str, Any], path: str | Path) -> Path:
     """Write ``data`` to ``path`` atomically (temp file in the same folder + rename), so
     an interrupted write never leaves a half checkpoint under the final name."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "version": VERSION, **data}
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            torch.save(payload, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    return modelfile.atomic_write(Path(path), lambda f: torch.save(payload, f))
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:

@@ -250,7 +250,7 @@ class BatchedNavEnv:
         if kernel in self._called:
             return _NO_NOTICE
         self._called.add(kernel)
-        return compile_notice(f"scenario {self.cfg.name!r}")
+        return compile_notice(f"scenario {self.cfg.name!r} ({kernel})")
 
     def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray,
                                                   np.ndarray, np.ndarray, dict[str, Any]]:
