@@ -22,7 +22,7 @@ LAYERS = {"config": 0, "seeds": 0, "_numba_cache": 0, "_version": 0, "maps": -1,
           "extras": -1, "modelfile": -1, "api": 7,
           "sim": 2,
           "policies": 3, "rl": 4, "eval": 5, "viz": 6, "deploy": 6, "cli": 7, "sweep": 7,
-          "bench": 7, "bench_reference": 7, "__init__": 7, "models": 0, "scenarios": 0}
+          "bench": 7, "bench_reference": 7, "app": 7, "__init__": 7, "models": 0, "scenarios": 0}
 # modules whose layer differs from their package's: the metrics and the episode runner
 # serve training and evaluation alike; the checkpoint format sits under the trainer; the
 # policy resolver and the eval command are application-level

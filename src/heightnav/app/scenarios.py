@@ -1,0 +1,34 @@
+"""``heightnav scenarios``: the shipped scenarios, a line each."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser("scenarios", help="list shipped scenarios")
+    s.add_argument("--show", default=None, help="print one scenario's full YAML")
+    s.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..config import load_scenario, scenario_names
+
+    if args.show:
+        import yaml
+
+        # the YAML alone, so that `heightnav scenarios --show train > my.yaml` is a file
+        # that --scenario my.yaml loads
+        print(yaml.safe_dump(load_scenario(args.show).to_dict(), sort_keys=False), end="")
+        return 0
+    for name in scenario_names():
+        cfg = load_scenario(name)
+        where = f"map {cfg.map.file}" if cfg.map.file else f"{cfg.world.arena_size:g} m arena"
+        replay = cfg.humans.replay
+        people = (f"recorded {', '.join([*replay.scenes, *replay.files])} (up to "
+                  f"{cfg.human_capacity})" if replay.enabled else
+                  f"{cfg.humans.count_min}-{cfg.humans.count_max}")
+        print(f"{name:18s} humans {people}  "
+              f"obstacles {cfg.obstacles.count_min}-{cfg.obstacles.count_max}  {where}  "
+              f"detection {cfg.sensors.detection_fov:g} deg")
+    return 0
