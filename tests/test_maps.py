@@ -184,3 +184,15 @@ def test_clean_occupancy_equals_a_flood_fill_on_random_grids():
         for min_cells in (1, 2, 5, 12):
             np.testing.assert_array_equal(clean_occupancy(occ, min_cells),
                                           flood_fill(occ, min_cells), err_msg=f"{k} {min_cells}")
+
+
+def test_the_shipped_maps_are_what_dev_draw_maps_draws(tmp_path):
+    import runpy
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    runpy.run_path(str(root / "dev" / "draw_maps.py"))["main"](tmp_path)
+    for name in ("hallway", "lounge", "atrium"):
+        for suffix in (".yaml", ".pgm"):
+            shipped = root / "src" / "heightnav" / "maps" / f"{name}{suffix}"
+            assert (tmp_path / f"{name}{suffix}").read_bytes() == shipped.read_bytes(), name

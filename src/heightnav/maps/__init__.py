@@ -1,1 +1,2 @@
-"""Maps shipped with heightnav (map_server YAML + PGM); ``draw_maps`` regenerates them."""
+"""Maps shipped with heightnav (map_server YAML + PGM); ``dev/draw_maps.py`` in the
+repository draws them."""

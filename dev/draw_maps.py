@@ -1,4 +1,5 @@
-"""Draw heightnav's shipped maps: ``python -m heightnav.maps.draw_maps [OUT_DIR]``.
+"""Draw heightnav's shipped maps: ``python dev/draw_maps.py [OUT_DIR]`` (default: the
+package's ``src/heightnav/maps/``; a test checks the shipped files are what this draws).
 
 All are drawn by us in the spirit of the HEIGHT paper's real-world maps (Sec. VI and
 its appendix):
@@ -79,7 +80,10 @@ def draw(size: tuple[float, float], boxes: list[tuple[float, float, float, float
     return occ
 
 
-def main(out_dir: str | Path = Path(__file__).parent) -> None:
+SHIPPED = Path(__file__).resolve().parents[1] / "src" / "heightnav" / "maps"
+
+
+def main(out_dir: str | Path = SHIPPED) -> None:
     out_dir = Path(out_dir)
     for name, size, boxes in (("hallway", HALLWAY_SIZE, HALLWAY_BOXES),
                               ("lounge", LOUNGE_SIZE, LOUNGE_BOXES),
