@@ -299,24 +299,32 @@ def test_report_reads_gzipped_results_named_after_the_file(tmp_path):
 
 def test_evaluation_runs_on_one_torch_thread_and_restores_the_setting(monkeypatch):
     """With every core busy (a training beside it), 2 OpenMP threads made an evaluation
-    40x slower than 1: evaluate runs on EVAL_THREADS unless told, and puts torch back."""
+    40x slower than 1, and BLAS's threads the NumPy runtime's 25x: evaluate runs both on
+    EVAL_THREADS unless told, and puts them back."""
     import torch
+    from threadpoolctl import threadpool_info, threadpool_limits
 
     import heightnav.eval.evaluate as ev
 
-    seen = []
+    def blas_threads():
+        return {p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"}
+
+    seen, seen_blas = [], []
     real = ev.run_episodes
 
     def spy(*args, **kwargs):
         seen.append(torch.get_num_threads())
+        seen_blas.append(blas_threads())
         return real(*args, **kwargs)
 
     monkeypatch.setattr(ev, "run_episodes", spy)
     before = torch.get_num_threads()
     torch.set_num_threads(3)
     try:
-        ev.evaluate("dwa", "train", 2, progress=False)
-        assert seen == [1] and torch.get_num_threads() == 3
+        with threadpool_limits(2, user_api="blas"):
+            ev.evaluate("dwa", "train", 2, progress=False)
+            assert seen == [1] and torch.get_num_threads() == 3
+            assert seen_blas == [{1}] and blas_threads() == {2}
         ev.evaluate("dwa", "train", 2, progress=False, threads=None)  # torch's own setting
         assert seen[-1] == 3
         with pytest.raises(ValueError, match="threads=0"):

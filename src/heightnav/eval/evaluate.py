@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import json
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -35,14 +36,26 @@ and with every core busy (a training beside it) OpenMP's waiting threads made 2 
 40x slower than 1 on the 2-core dev machine (100 episodes: 3.5 s against 141 s)."""
 
 
-def _torch_threads(threads: int | None):
-    """``rl.hardware.torch_threads`` where torch is installed (the NumPy runtime of a
-    torch-free install has no torch threads to set)."""
-    if not has_torch():
-        return contextlib.nullcontext()
-    from ..rl.hardware import torch_threads
+@contextlib.contextmanager
+def eval_threads(threads: int | None) -> Iterator[None]:
+    """The block on ``threads`` torch threads (where torch is installed) and as many
+    BLAS threads (the NumPy runtime's matrix products); None leaves both alone. With the
+    cores busy, BLAS's own threads made a batch-50 HEIGHT step on the NumPy runtime 25x
+    slower (140 ms against 5.5 ms; ``benchmarks/numpy_runtime.py``)."""
+    if threads is None:
+        yield
+        return
+    if int(threads) < 1:
+        raise ValueError(f"threads={threads!r}: must be >= 1")
+    from threadpoolctl import threadpool_limits
 
-    return torch_threads(threads)
+    with contextlib.ExitStack() as stack:
+        if has_torch():
+            from ..rl.hardware import torch_threads
+
+            stack.enter_context(torch_threads(threads))
+        stack.enter_context(threadpool_limits(limits=int(threads), user_api="blas"))
+        yield
 
 
 def _device(spec: str):
@@ -134,7 +147,7 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
     whose test episodes often fall back to a default placement is refused
     (:func:`check_placements`) unless ``allow_fallbacks``. ``runtime``: how a trained
     network runs (``policies.spec.RUNTIMES``: torch where installed, else NumPy)."""
-    with _torch_threads(threads):
+    with eval_threads(threads):
         return _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress,
                          on_scenario, device, allow_fallbacks, runtime)
 
@@ -213,7 +226,7 @@ def select_checkpoint(run_dir: str | Path, last: int = 5, metric: str = "success
     run with a ``mix``: the share-weighted mean over its worlds, as trained).
     ``metric``: success (highest success rate) or return. ``threads`` as in
     :func:`evaluate`."""
-    with _torch_threads(threads):
+    with eval_threads(threads):
         return _select_checkpoint(run_dir, last, metric, episodes, scenario, num_envs,
                                   progress)
 
