@@ -138,7 +138,7 @@ def test_sampled_actions_follow_the_seed():
 
 
 def test_sampled_actions_have_the_softmax_frequencies():
-    from heightnav.eval.runner import sample_actions
+    from heightnav.policies.protocol import sample_actions
 
     logits = np.tile([0.0, np.log(3.0), -np.inf], (20_000, 1))
     drawn = sample_actions(logits, np.random.default_rng(0))

@@ -53,6 +53,7 @@ class LoadedPolicy:
         self.engine: Any = None
         self.rng = np.random.default_rng(seed)
         """Draws the actions of ``predict(..., deterministic=False)`` (NumPy runtime)."""
+        self._driver: Any = None
 
     # ------------------------------------------------------------ environments
     @property
@@ -134,23 +135,16 @@ class LoadedPolicy:
 
     def _act(self, obs: dict[str, np.ndarray], state: Any, start: np.ndarray,
              deterministic: bool) -> tuple[np.ndarray, Any]:
+        if self._driver is None:
+            from .policies.protocol import as_policy
+
+            self._driver = as_policy(self.network, rng=self.rng)
+        self._driver.deterministic = deterministic
         if self.runtime == "torch":
             import torch
 
-            from .policies.base import obs_to_tensors
-
-            tensors = obs_to_tensors({k: np.ascontiguousarray(v) for k, v in obs.items()},
-                                     self.network.obs_keys)
-            tensors = {k: (v.bool() if k.endswith("mask") else v) for k, v in tensors.items()}
-            actions, _, _, state = self.network.act(tensors, torch.as_tensor(state),
-                                                    torch.from_numpy(start.copy()), deterministic)
-            return actions.numpy(), state
-        from .eval.runner import sample_actions
-
-        out = self.network.step(obs, state, start)
-        if deterministic:
-            return out.logits.argmax(-1), out.state
-        return sample_actions(out.logits, self.rng), out.state
+            state = torch.as_tensor(state)
+        return self._driver.act(obs, state, start.copy())
 
     def __repr__(self) -> str:
         return f"LoadedPolicy({self.label!r}, runtime={self.runtime!r})"

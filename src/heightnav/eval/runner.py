@@ -13,92 +13,27 @@ from typing import Any
 import numpy as np
 
 from ..config import ScenarioConfig
-from ..extras import is_torch_module
+from ..policies.protocol import as_policy, is_network
 from ..sim.env import BatchedNavEnv
 
 # seeds that never collide with train / validation / test seeds (see heightnav.config)
 _FILLER_SEED_BASE = 9_000_000_000_000
 
 
-class NetworkDriver:
-    """Adapts a recurrent network to ``driver(obs, episode_start) -> actions``."""
+def bind_to_env(policy: Any, env: Any) -> Any:
+    """Make ``policy`` ready to drive ``env``; returns the env to step. A network sizes its
+    per-slot states for the world (DS-RNN) and gets the planner inputs it reads
+    (waypoints, sub-goal) in a wrapped env; a map-based planner reads this env's
+    obstacles."""
+    from ..policies.astar import PlannerObservations
 
-    def __init__(self, net: Any, num_envs: int, deterministic: bool = True,
-                 bf16: bool = False, scenario: ScenarioConfig | None = None) -> None:
-        if scenario is not None and hasattr(net, "fit_scenario"):
-            net.fit_scenario(scenario)  # per-slot recurrent states (DS-RNN) for this world
-        self.net = net.eval()
-        # the network's device (a GPU-trained one evaluates where it lives)
-        self.device = next(net.parameters()).device
-        self.state = net.initial_state(num_envs, self.device)
-        self.deterministic = deterministic
-        self.bf16 = bf16
-        self.last_value = np.zeros(num_envs, np.float32)
-        """The value estimates of the last call's observations (for viewers)."""
-
-    def __call__(self, obs: dict[str, np.ndarray], episode_start: np.ndarray) -> np.ndarray:
-        import torch
-
-        from ..policies.base import obs_to_tensors
-
-        o = obs_to_tensors(obs, self.net.obs_keys, self.device)
-        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-            actions, _, values, self.state = self.net.act(
-                o, self.state, torch.as_tensor(episode_start, device=self.device),
-                self.deterministic)
-        self.last_value = values.float().reshape(-1).cpu().numpy()
-        return actions.cpu().numpy()
-
-
-class RuntimeDriver:
-    """Adapts a NumPy runtime (:mod:`heightnav.policies.numpy_nets`) to
-    ``driver(obs, episode_start) -> actions``, as :class:`NetworkDriver` does a torch
-    network: greedy, or sampled from ``rng`` (seed 0 unless given)."""
-
-    def __init__(self, runtime: Any, num_envs: int, deterministic: bool = True,
-                 scenario: ScenarioConfig | None = None,
-                 rng: np.random.Generator | None = None) -> None:
-        if scenario is not None and hasattr(runtime, "fit_scenario"):
-            runtime.fit_scenario(scenario)
-        self.net = runtime
-        self.state = runtime.initial_state(num_envs)
-        self.deterministic = deterministic
-        self.rng = rng if rng is not None else np.random.default_rng(0)
-        self.last_value = np.zeros(num_envs, np.float32)
-
-    def __call__(self, obs: dict[str, np.ndarray], episode_start: np.ndarray) -> np.ndarray:
-        out = self.net.step(obs, self.state, np.asarray(episode_start, bool))
-        self.state = out.state
-        if out.value is not None:
-            self.last_value = np.asarray(out.value, np.float32).reshape(-1)
-        if self.deterministic:
-            return out.logits.argmax(-1)
-        return sample_actions(out.logits, self.rng)
-
-
-def sample_actions(logits: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """One action per row, drawn from the softmax of ``logits`` (B, A)."""
-    z = np.asarray(logits, np.float64)
-    p = np.exp(z - z.max(-1, keepdims=True))
-    cdf = np.cumsum(p / p.sum(-1, keepdims=True), axis=-1)
-    u = rng.random((len(z), 1))
-    return np.minimum((u > cdf).sum(-1), z.shape[-1] - 1)
-
-
-def is_network(policy: Any) -> bool:
-    """A learned network (torch or NumPy runtime), as opposed to a planner callable."""
-    return hasattr(policy, "obs_keys") and hasattr(policy, "initial_state")
-
-
-def network_driver(policy: Any, num_envs: int, deterministic: bool = True,
-                   bf16: bool = False, scenario: ScenarioConfig | None = None) -> Any:
-    """The driver of a network: :class:`NetworkDriver` for torch, else
-    :class:`RuntimeDriver`."""
-    if is_torch_module(policy):
-        return NetworkDriver(policy, num_envs, deterministic, bf16, scenario=scenario)
-    if bf16:
-        raise ValueError("bf16: a torch network's option; the NumPy runtime runs float32")
-    return RuntimeDriver(policy, num_envs, deterministic, scenario=scenario)
+    if is_network(policy):
+        if hasattr(policy, "fit_scenario"):
+            policy.fit_scenario(env.cfg)
+        return PlannerObservations.for_policy(env, policy)
+    if hasattr(policy, "bind"):
+        policy.bind(env)
+    return env
 
 
 def run_episodes(
@@ -125,18 +60,10 @@ def run_episodes(
     if not seeds:
         return []
     num_envs = max(1, min(int(num_envs), len(seeds)))
-    from ..policies.astar import PlannerObservations
-
     env = BatchedNavEnv(scenario, num_envs, overrides=overrides, autoreset=False)
-    if is_network(policy):
-        drive = network_driver(policy, num_envs, deterministic, bf16, scenario=env.cfg)
-        env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
-    else:
-        if hasattr(policy, "bind"):
-            policy.bind(env)  # map-based planners read the obstacles of this env
-
-        def drive(obs, episode_start):
-            return policy(obs)
+    env = bind_to_env(policy, env)
+    driver = as_policy(policy, deterministic, bf16)
+    state = driver.initial_state(num_envs)
     wanted = set(seeds)
     queue = list(seeds)
     filler = _FILLER_SEED_BASE
@@ -169,7 +96,7 @@ def run_episodes(
     records: dict[int, dict[str, Any]] = {}
     try:
         while len(records) < len(wanted):
-            actions = drive(obs, start)
+            actions, state = driver.act(obs, state, start)
             obs, _, term, trunc, info = env.step(actions)
             done = term | trunc
             start = done.copy()

@@ -74,30 +74,25 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
     if env.num_envs != 1:
         raise ValueError("play_episode needs a BatchedNavEnv with num_envs=1")
     env.autoreset = False
-    driver = None
-    from ..eval.runner import is_network, network_driver
+    from ..eval.runner import bind_to_env
+    from ..policies.protocol import as_policy, is_network
 
-    if is_network(policy):
-        from ..policies.astar import PlannerObservations
-
-        driver = network_driver(policy, 1, deterministic=True, scenario=env.cfg)
-        env = PlannerObservations.for_policy(env, policy)  # the inputs it reads
-    elif hasattr(policy, "bind"):
-        policy.bind(env)
+    network = is_network(policy)
+    env = bind_to_env(policy, env)
+    driver = as_policy(policy)
+    state = driver.initial_state(1)
     obs, _ = env.reset(seeds=[seed])
     limit = max_steps or env.cfg.world.max_steps
     start = np.ones(1, np.bool_)
     record: dict[str, Any] = {}
     for k in range(limit):
         view = StepView(k, env, obs)
-        if driver is not None:
-            actions = driver(obs, start)
+        actions, state = driver.act(obs, state, start)
+        if network:
             view.attention = {key: np.asarray(_numpy(val)[0], np.float32)
-                              for key, val in getattr(policy, "last_attention", {}).items()
+                              for key, val in driver.last_attention.items()
                               if key in ("rh", "hh")} or None
-            view.value = float(driver.last_value[0])
-        else:
-            actions = policy(obs)
+            view.value = None if driver.last_value is None else float(driver.last_value[0])
         view.action = int(np.asarray(actions).reshape(-1)[0])
         if on_step is not None:
             on_step(view)
