@@ -9,7 +9,6 @@ module is the robot side (the harness is the simulator side).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -44,13 +43,27 @@ GRAPH_SUFFIXES = (".onnx", ".pt2", ".ts", ".torchscript")
 
 
 class Runtime(NamedTuple):
-    act: Callable[[dict, Any, bool], tuple[int, Any]]
-    """act(obs, state, episode_start) -> (greedy action, new state)"""
-    initial_state: Any
+    """A policy file's policy on the robot: batch 1, greedy."""
+
+    policy: Any
+    """The :class:`~heightnav.policies.protocol.Policy` (NumPy runtime, exported graph or
+    torch network)."""
     scenario: Any
-    obs_keys: tuple[str, ...]
     subgoal_lookahead: float
     """> 0: the policy steers by an A* sub-goal this far ahead (see HeightNet)."""
+
+    @property
+    def obs_keys(self) -> tuple[str, ...]:
+        return tuple(self.policy.obs_keys)
+
+    @property
+    def initial_state(self) -> Any:
+        return self.policy.initial_state(1)
+
+    def act(self, obs: dict, state: Any, episode_start: bool) -> tuple[int, Any]:
+        """(greedy action, new state) for one observation."""
+        actions, state = self.policy.act(obs, state, np.array([episode_start]))
+        return int(np.asarray(actions).reshape(-1)[0]), state
 
 
 def load_runtime(policy: str) -> Runtime:
@@ -59,21 +72,19 @@ def load_runtime(policy: str) -> Runtime:
     training checkpoint (the NumPy runtime for HEIGHT networks, torch for the others)."""
     import heightnav.modelfile as modelfile
 
+    from ..policies.protocol import as_policy
+
     if str(policy).endswith(GRAPH_SUFFIXES):
         from .graph import GraphPolicy
 
-        graph = GraphPolicy(policy)
-
-        def act_graph(obs, state, start):
-            a, s = graph.act(obs, state, np.array([start]))
-            return int(a[0]), s
-        return Runtime(act_graph, graph.initial_state(1), graph.scenario, graph.obs_keys,
-                       graph.subgoal_lookahead)
+        graph = GraphPolicy(policy)  # meets the Policy protocol itself
+        return Runtime(graph, graph.scenario, float(graph.subgoal_lookahead))
     if modelfile.shipped_model(str(policy)) or modelfile.is_model_file(policy):
         from ..policies.numpy_nets import load_numpy_network
 
         runtime, scenario = load_numpy_network(str(policy))
-        return _numpy_runtime(runtime, scenario)
+        return Runtime(as_policy(runtime), scenario,
+                       float(getattr(runtime, "subgoal_lookahead", 0.0)))
     from ..extras import require_torch
 
     require_torch(f"policy {str(policy)!r} (a training checkpoint)")
@@ -81,26 +92,12 @@ def load_runtime(policy: str) -> Runtime:
     from ..rl.checkpoint import load_policy
 
     net, scenario = load_policy(policy)
-    if isinstance(net, HeightNet):
+    lookahead = float(getattr(net, "subgoal_lookahead", 0.0))
+    if isinstance(net, HeightNet):  # batch 1: the NumPy runtime is 4x faster than torch
         from ..policies.numpy_height import NumpyHeightPolicy
 
-        return _numpy_runtime(NumpyHeightPolicy.from_network(net), scenario)
-    import torch
-
-    def act_torch(obs, state, start):
-        o = {k: torch.from_numpy(obs[k]) for k in net.obs_keys}
-        a, _, _, s = net.act(o, state, torch.tensor([start]), deterministic=True)
-        return int(a[0]), s
-    lookahead = float(getattr(net, "subgoal_lookahead", 0.0))
-    return Runtime(act_torch, net.initial_state(1), scenario, tuple(net.obs_keys), lookahead)
-
-
-def _numpy_runtime(runtime: Any, scenario: Any) -> Runtime:
-    def act(obs, state, start):
-        a, s = runtime.act(obs, state, np.array([start]))
-        return int(a[0]), s
-    return Runtime(act, runtime.initial_state(1), scenario, tuple(runtime.obs_keys),
-                   float(getattr(runtime, "subgoal_lookahead", 0.0)))
+        return Runtime(as_policy(NumpyHeightPolicy.from_network(net)), scenario, lookahead)
+    return Runtime(as_policy(net), scenario, lookahead)
 
 
 class SubgoalProvider:
