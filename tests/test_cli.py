@@ -248,3 +248,12 @@ def test_plot_curve_writes_beside_the_run(tmp_path):
     assert main(["plot-curve", str(run)]) == 0
     assert (run / "learning_curve.png").stat().st_size > 0
     assert not (tmp_path / "learning_curve.png").exists()
+
+
+def test_a_reader_that_leaves_early_is_no_error():
+    import subprocess
+    import sys
+
+    proc = subprocess.run(f"{sys.executable} -m heightnav.cli models | head -1", shell=True,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.stdout.startswith("shipped models") and proc.stderr == "", proc.stderr

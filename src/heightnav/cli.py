@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from .app import COMMANDS
@@ -70,6 +71,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"heightnav {args.command}: error: this needs the package {err.name!r}, "
               f"which is not installed ({_extra_for(err.name)})", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader left early (heightnav models | head): nothing more to say, and no
+        # second error when Python flushes stdout at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (ConfigError, ValueError, RuntimeError, OSError) as err:
         # bad input, files, devices: a message, exit code 2. TypeError, KeyError and the
         # like are bugs: they keep their traceback
