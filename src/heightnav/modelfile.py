@@ -102,15 +102,21 @@ def _plain(value: Any) -> Any:
 
 def read_header(path: str | Path) -> dict[str, Any]:
     """A model file's header alone (format, config, scenario, counters), weights unread."""
+    return _read(Path(path), weights=False)[0]
+
+
+def _read(path: Path, weights: bool) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """(header, weights or {}) of a model file; the format is checked, not the version."""
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(bytes(data[META_KEY]).decode())
-    except Exception as err:
+            arrays = {k: data[k] for k in data.files if k != META_KEY} if weights else {}
+    except Exception as err:  # zipfile, json and numpy raise many types: say it plainly
         raise ModelFileError(f"model file {str(path)!r}: cannot be read (truncated, corrupt "
                              f"or not a heightnav model): {type(err).__name__}") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise ModelFileError(f"model file {str(path)!r}: not a heightnav model file")
-    return meta
+    return meta, arrays
 
 
 def load_model_file(path: str | Path) -> ModelFile:
@@ -118,15 +124,7 @@ def load_model_file(path: str | Path) -> ModelFile:
     path = Path(path)
     if not path.is_file():
         raise ModelFileError(f"model file {str(path)!r}: no such file")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(bytes(data[META_KEY]).decode())
-            weights = {k: data[k] for k in data.files if k != META_KEY}
-    except Exception as err:  # zipfile, json and numpy raise many types: say it plainly
-        raise ModelFileError(f"model file {str(path)!r}: cannot be read (truncated, corrupt "
-                             f"or not a heightnav model): {type(err).__name__}") from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise ModelFileError(f"model file {str(path)!r}: not a heightnav model file")
+    meta, weights = _read(path, weights=True)
     if meta.get("version") != VERSION:
         raise ModelFileError(f"model file {str(path)!r}: format version "
                              f"{meta.get('version')!r}, this heightnav reads {VERSION}")

@@ -21,7 +21,7 @@ import numpy as np
 from ..config import ScenarioConfig
 from ..sim.actions import N_ACTIONS
 from .catalog import HEIGHT_SWITCHES, PADDING_VALUE
-from .numpy_height import NumpyHeightPolicy
+from .numpy_height import EXPORT_FORMAT, NumpyHeightPolicy
 from .runtime import PolicyStep
 
 CONV_STRIDE = 2
@@ -379,7 +379,7 @@ class NumpyHeight(NumpyHeightPolicy):
                     **{k: kwargs[k] for k in ("hh_attention", "rh_attention") if k in kwargs}}
         w = weights.w
         meta = {
-            "format": "heightnav-numpy-policy-v1", **switches,
+            "format": EXPORT_FORMAT, **switches,
             "sum_padding": bool(kwargs.get("sum_padding", False)),
             "padding_value": PADDING_VALUE,
             "egocentric": bool(kwargs.get("egocentric", True)),
