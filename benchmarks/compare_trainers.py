@@ -24,12 +24,15 @@ try:
     from heightnav.rl.config import load_train_config
 except ImportError:  # trees before e81df38 kept the training schema in heightnav.config
     from heightnav.config import load_train_config
-from heightnav.rl import ppo
+try:
+    from heightnav.rl.trainer import Trainer
+except ImportError:  # trees before the PPO split kept the loop in heightnav.rl.ppo
+    from heightnav.rl.ppo import Trainer
 data, updates = json.loads(sys.argv[1]), int(sys.argv[2])
 cfg = load_train_config({**data, "eval_every": 0, "checkpoint_every": 10**6,
                          "total_steps": 10**9})
 with tempfile.TemporaryDirectory() as tmp:
-    trainer = ppo.Trainer(cfg, tmp, progress=False)
+    trainer = Trainer(cfg, tmp, progress=False)
     trainer.train(max_updates=2 + updates)
     rows = list(csv.DictReader(open(tmp + "/progress.csv")))[2:]
 secs = sum(float(r["rollout_s"]) + float(r["update_s"]) for r in rows)

@@ -17,9 +17,9 @@ import sys
 import numpy as np
 
 from heightnav.config import load_scenario
-from heightnav.eval.metrics import summarize
-from heightnav.eval.runner import run_episodes
+from heightnav.core.metrics import summarize
 from heightnav.policies import PLANNERS, make, sensor_overrides
+from heightnav.policies.episodes import run_episodes
 from heightnav.seeds import TEST_SEED_BASE
 from heightnav.sim.env import BatchedNavEnv
 
@@ -47,7 +47,7 @@ SWITCHES["all of them (heightnav 9facb52)"] = OLD_WORLD
 def _policy(name: str, cfg):
     if name in PLANNERS:
         return make(name, BatchedNavEnv(cfg, 1))
-    from heightnav.rl.checkpoint import load_policy
+    from heightnav.policies.spec import load_policy
 
     return load_policy(name)[0]
 

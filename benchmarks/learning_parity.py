@@ -34,9 +34,9 @@ def _train(tree: Path | None, out: Path, steps: int, seed: int) -> float:
 
 
 def _validate(run: Path) -> dict:
-    from heightnav.eval.metrics import summarize, wilson_interval
-    from heightnav.eval.runner import run_episodes
-    from heightnav.rl.checkpoint import load_policy
+    from heightnav.core.metrics import summarize, wilson_interval
+    from heightnav.policies.episodes import run_episodes
+    from heightnav.policies.spec import load_policy
     from heightnav.seeds import VALIDATION_SEED_BASE
 
     net, scenario = load_policy(run)

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from heightnav.rl.checkpoint import shipped_checkpoint
+from heightnav.core.checkpoint import shipped_checkpoint
 from heightnav.viz import viewer
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every check CI runs, in order, on an installed checkout (.ci/run installs, then calls
-# this): ruff, the import-layer check (module-level imports: no cycle, nothing upward;
+# this): ruff, the import-layer check (every import, in functions too: no cycle, nothing upward;
 # dev/import_graph.py), the README's test command (pytest, with any arguments given
 # here), and the light install in a fresh venv without torch (dev/light_install.sh).
 #
@@ -9,6 +9,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ruff check .
-python dev/import_graph.py
+python dev/import_graph.py --all
 python -m pytest "$@"
 bash dev/light_install.sh --editable --warm-cache

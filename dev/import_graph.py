@@ -3,11 +3,13 @@
     python dev/import_graph.py            # module-level imports (what loading a module runs)
     python dev/import_graph.py --all      # also imports inside functions
 
-Layers, bottom up: maps (file IO beside the data), crowds, extras (what is installed),
-modelfile (the shipped weights' format), config/seeds/_numba_cache/_version,
-sim, policies, rl, eval, viz, deploy, then the entry points (cli, sweep, bench);
-MODULE_LAYERS places the modules that serve several layers. An import from a lower
-layer into a higher one is "upward".
+Folders are layers, bottom up: maps (file IO beside the data), crowds, extras (what is
+installed), modelfile (the shipped weights' format); config, seeds, _numba_cache,
+_version; core (protocols, runner, metrics, checkpoint format); sim; policies; rl;
+eval; viz, deploy; then the entry points (cli, app, api, gym, sweep, ship, bench). A
+module's layer is its folder's, with no per-module exceptions. An import from a lower
+layer into a higher one is "upward"; CI runs ``--all`` and fails on any upward import or
+cycle.
 """
 
 from __future__ import annotations
@@ -18,16 +20,13 @@ import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "heightnav"
-LAYERS = {"config": 0, "seeds": 0, "_numba_cache": 0, "_version": 0, "maps": -1, "crowds": -1,
-          "extras": -1, "modelfile": -1, "api": 7,
-          "sim": 2,
-          "policies": 3, "rl": 4, "eval": 5, "viz": 6, "deploy": 6, "cli": 7, "sweep": 7,
-          "bench": 7, "bench_reference": 7, "app": 7, "__init__": 7, "models": 0, "scenarios": 0}
-# modules whose layer differs from their package's: the metrics and the episode runner
-# serve training and evaluation alike; the checkpoint format sits under the trainer; the
-# policy resolver and the eval command are application-level
-MODULE_LAYERS = {"eval.metrics": 1.5, "eval.runner": 3.5, "rl.checkpoint": 3.5,
-                 "policies.spec": 5.5, "eval.evaluate": 6.5, "eval.report": 6.5}
+LAYERS = {"maps": -1, "crowds": -1, "extras": -1, "modelfile": -1,
+          "config": 0, "seeds": 0, "_numba_cache": 0, "_version": 0, "models": 0,
+          "scenarios": 0, "configs": 0,
+          "core": 1, "sim": 2, "policies": 3, "rl": 4, "eval": 5, "viz": 6, "deploy": 6}
+"""Each package's (or top-level module's) layer; every other top-level module (cli, app,
+api, gym, sweep, ship, bench, argtypes, ...) is an entry point: the top layer."""
+TOP = 7
 
 
 def module_name(path: Path) -> str:
@@ -63,13 +62,10 @@ def imports(path: Path, top_only: bool) -> set[str]:
     return out
 
 
-def layer(mod: str) -> float:
-    short = mod.removeprefix("heightnav.")
-    if short in MODULE_LAYERS:
-        return MODULE_LAYERS[short]
+def layer(mod: str) -> int:
+    """A module's layer: its top-level package's (folders are layers; no exceptions)."""
     parts = mod.split(".")
-    key = parts[1] if len(parts) > 1 else "__init__"
-    return LAYERS.get(key, 7)
+    return LAYERS.get(parts[1], TOP) if len(parts) > 1 else TOP
 
 
 def main() -> int:

@@ -157,22 +157,22 @@
   replace: "clipped = values.clamp(-clip_coef, clip_coef)"
   tests: [tests/test_rl.py]
 - id: metrics-collision-set
-  file: src/heightnav/eval/metrics.py
+  file: src/heightnav/core/metrics.py
   find: '"collision_rate": ("collision_human", "collision_obstacle", "collision_wall"),'
   replace: '"collision_rate": ("collision_human", "collision_obstacle"),'
   tests: [tests/test_metrics.py, tests/test_eval.py]
 - id: wilson-z-squared
-  file: src/heightnav/eval/metrics.py
+  file: src/heightnav/core/metrics.py
   find: "denom = 1.0 + z * z / n"
   replace: "denom = 1.0 + z / n"
   tests: [tests/test_metrics.py]
 - id: spl-no-max
-  file: src/heightnav/eval/metrics.py
+  file: src/heightnav/core/metrics.py
   find: "return shortest / max(driven, shortest, 1e-9)"
   replace: "return shortest / max(driven, 1e-9)"
   tests: [tests/test_metrics.py]
 - id: sem-population
-  file: src/heightnav/eval/metrics.py
+  file: src/heightnav/core/metrics.py
   find: "var = sum((v - mean) ** 2 for v in values) / (n - 1)"
   replace: "var = sum((v - mean) ** 2 for v in values) / n"
   tests: [tests/test_metrics.py]
@@ -248,7 +248,7 @@
   replace: "np.where(blocking, h_dist, np.inf).min(axis=1)"
   tests: [tests/test_cli.py::test_a_world_without_humans_runs_everywhere]
 - id: nan-weights-loaded
-  file: src/heightnav/rl/checkpoint.py
+  file: src/heightnav/policies/spec.py
   find: "if v.is_floating_point() and not bool(v.isfinite().all())]"
   replace: "if v.is_floating_point() and False]"
   tests: [tests/test_rl.py::test_bad_checkpoints_give_clear_errors]
@@ -302,3 +302,18 @@
   find: "if runtime == \"numpy\" or (runtime == \"auto\" and not has_torch()):"
   replace: "if runtime == \"numpy\":"
   tests: [tests/test_light_install.py::test_the_commands_run_without_torch_and_training_says_what_to_install]
+- id: runner-records-filler-episodes
+  file: src/heightnav/core/runner.py
+  find: "if rec[\"seed\"] in wanted and rec[\"seed\"] not in records:"
+  replace: "if rec[\"seed\"] not in records:"
+  tests: [tests/test_eval.py::test_runner_records_each_wanted_seed_and_no_filler_episode]
+- id: periodic-checkpoints-skipped
+  file: src/heightnav/rl/callbacks.py
+  find: "if trainer.update % trainer.cfg.checkpoint_every == 0:"
+  replace: "if False:"
+  tests: [tests/test_eval.py::test_checkpoint_selection_and_failure_rendering]
+- id: resume-ignores-the-reward-normalizer
+  file: src/heightnav/rl/trainer.py
+  find: "std.mean, std.var, std.count = ckpt[\"reward_norm\"]"
+  replace: "std.mean = std.mean"
+  tests: [tests/test_rl.py::test_a_checkpoint_written_before_the_ppo_split_resumes]

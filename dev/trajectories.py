@@ -22,7 +22,7 @@ SCENARIOS = ("train", "hallway")
 
 
 def specs() -> list[tuple[str, str]]:
-    from heightnav.rl.checkpoint import shipped_checkpoint
+    from heightnav.core.checkpoint import shipped_checkpoint
 
     out = [(p, s) for p in PLANNERS for s in SCENARIOS]
     out.append((str(shipped_checkpoint("height")), "train"))

@@ -42,8 +42,8 @@ def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_acci
     import pytest
     import torch
 
-    from heightnav.policies.spec import resolve
-    from heightnav.rl.checkpoint import load_policy, shipped_checkpoint, shipped_names
+    from heightnav.core.checkpoint import shipped_checkpoint, shipped_names
+    from heightnav.policies.spec import load_policy, resolve
 
     assert {"height", "height_hallway"} <= set(shipped_names())
     shipped = resolve("height", "train")
@@ -70,8 +70,8 @@ def test_policy_specs_name_shipped_models_and_never_an_untrained_network_by_acci
 def test_every_shipped_model_loads_and_drives_a_seeded_episode_on_its_scenario():
     from pathlib import Path
 
+    from heightnav.core.checkpoint import load_checkpoint, shipped_names
     from heightnav.policies.spec import resolve
-    from heightnav.rl.checkpoint import load_checkpoint, shipped_names
     from heightnav.viz.recording import play_episode
 
     # the package's named models and the repo's other shipped ones (extra seeds of Table

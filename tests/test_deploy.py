@@ -112,7 +112,7 @@ def test_deploy_subgoals_equal_the_simulator_provider(frame):
 
 def _checkpoint(tmp_path, scenario_overrides=None):
     from heightnav.config import load_scenario
-    from heightnav.rl.checkpoint import save_checkpoint
+    from heightnav.core.checkpoint import save_checkpoint
 
     scenario = load_scenario("train", scenario_overrides)
     torch.manual_seed(0)

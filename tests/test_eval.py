@@ -6,9 +6,9 @@ import pytest
 
 from heightnav.cli import main
 from heightnav.config import load_scenario
-from heightnav.eval.metrics import mean_and_sem, summarize, wilson_interval
-from heightnav.eval.runner import run_episodes
+from heightnav.core.metrics import mean_and_sem, summarize, wilson_interval
 from heightnav.policies import make
+from heightnav.policies.episodes import run_episodes
 from heightnav.sim.env import BatchedNavEnv
 
 
@@ -42,6 +42,19 @@ def test_runner_gives_the_same_records_at_any_batch_size():
     assert [r["seed"] for r in a] == seeds
     strip = [{k: v for k, v in r.items() if k != "env"} for r in a]
     assert strip == [{k: v for k, v in r.items() if k != "env"} for r in b]
+
+
+def test_runner_records_each_wanted_seed_and_no_filler_episode():
+    """With more envs than seeds the spare envs run unrecorded filler episodes; those that
+    end before the wanted one must neither be returned nor end the run early."""
+    planner = make("goal_seeker", BatchedNavEnv("train", 1))
+    first = run_episodes(planner, "train", list(range(10)), num_envs=1, shortest_paths=False)
+    longest = max(first, key=lambda r: r["steps"])
+    assert longest["steps"] > min(r["steps"] for r in first)
+    again = run_episodes(planner, "train", [longest["seed"]], num_envs=6,
+                         shortest_paths=False)
+    assert [r["seed"] for r in again] == [longest["seed"]]
+    assert again[0]["steps"] == longest["steps"]
 
 
 def test_train_then_eval_a_checkpoint_from_the_cli(tmp_path, capsys):

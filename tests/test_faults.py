@@ -15,7 +15,7 @@ import yaml
 
 from heightnav.config import ConfigError, load_scenario
 from heightnav.rl.config import load_train_config
-from heightnav.rl.ppo import lock_run_dir
+from heightnav.rl.trainer import lock_run_dir
 
 CLI = [sys.executable, "-m", "heightnav.cli"]
 TINY = ["scenario_overrides=[world.arena_size=6, world.max_steps=40, humans.count_min=0, "
@@ -41,7 +41,7 @@ def test_a_run_folder_is_locked_by_its_trainer(tmp_path):
     finally:
         held.close()
     # a lock left by a dead process is no lock
-    code = ("import sys, time; from pathlib import Path; from heightnav.rl.ppo import "
+    code = ("import sys, time; from pathlib import Path; from heightnav.rl.trainer import "
             "lock_run_dir; h = lock_run_dir(Path(sys.argv[1])); print('locked', flush=True); "
             "time.sleep(60)")
     holder = subprocess.Popen([sys.executable, "-c", code, str(out)], stdout=subprocess.PIPE,

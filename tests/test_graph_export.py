@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import torch
 
+from heightnav.core.checkpoint import save_checkpoint, shipped_checkpoint
 from heightnav.deploy.harness import run_in_process
 from heightnav.policies import make, sensor_overrides
-from heightnav.rl.checkpoint import load_policy, save_checkpoint, shipped_checkpoint
+from heightnav.policies.spec import load_policy
 from heightnav.sim.env import BatchedNavEnv
 
 pytest.importorskip("onnxruntime")
@@ -58,7 +59,7 @@ def checkpoints(tmp_path_factory):
                                "scenario": scenario.to_dict(), "model": net.state_dict()},
                               tmp / "homogat.pt")
     # the shipped weights steering by the A* sub-goal (an extra input) on the hallway map
-    from heightnav.rl.checkpoint import load_checkpoint
+    from heightnav.core.checkpoint import load_checkpoint
 
     data = load_checkpoint(shipped_checkpoint())
     data["config"]["policy_kwargs"] = {**data["config"].get("policy_kwargs", {}),

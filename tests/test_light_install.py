@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import heightnav
-from heightnav.eval.runner import run_episodes
+from heightnav.policies.episodes import run_episodes
 from heightnav.policies.spec import resolve
 
 NO_TORCH = "import sys\nsys.modules['torch'] = None  # torch unimportable\n"

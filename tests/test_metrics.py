@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from worlds import custom_world
 
-from heightnav.eval.metrics import spl_term, summarize
+from heightnav.core.metrics import spl_term, summarize
 from heightnav.sim.env import BatchedNavEnv
 
 ACCELERATE = 2 * 3 + 1  # dv = +1, dw = 0
@@ -87,7 +87,7 @@ def test_path_length_never_includes_the_reset_jump():
 def test_wilson_interval_and_standard_error_textbook_values():
     """Wilson 95% for 8 of 10: (0.4902, 0.9433) (Wilson 1927; Newcombe 1998 table I);
     0 of 10: (0, 0.2775); the standard error uses the sample (n - 1) variance."""
-    from heightnav.eval.metrics import mean_and_sem, wilson_interval
+    from heightnav.core.metrics import mean_and_sem, wilson_interval
 
     assert wilson_interval(8, 10) == pytest.approx((0.4902, 0.9433), abs=1e-4)
     assert wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)

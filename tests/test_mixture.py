@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from heightnav.config import ConfigError, load_scenario
+from heightnav.core.checkpoint import load_checkpoint
 from heightnav.eval.evaluate import select_checkpoint, training_worlds
-from heightnav.rl.checkpoint import load_checkpoint
 from heightnav.rl.config import load_train_config
-from heightnav.rl.ppo import Trainer
+from heightnav.rl.trainer import Trainer
 from heightnav.sim.env import BatchedNavEnv
 from heightnav.sim.mixture import MixedNavEnv
 

@@ -10,9 +10,9 @@ import pytest
 import torch
 
 from heightnav import load_scenario, modelfile
-from heightnav.eval.runner import run_episodes
 from heightnav.policies.astar import PlannerObservations
 from heightnav.policies.base import obs_to_tensors
+from heightnav.policies.episodes import run_episodes
 from heightnav.policies.numpy_nets import load_numpy_network, numpy_network
 from heightnav.policies.spec import resolve
 
@@ -117,7 +117,7 @@ def test_a_model_file_reads_without_pickle(tmp_path):
 
 
 def test_shipped_models_are_model_files_and_the_checkpoint_loader_reads_them():
-    from heightnav.rl.checkpoint import load_checkpoint
+    from heightnav.core.checkpoint import load_checkpoint
 
     names = modelfile.shipped_names()
     assert {"height", "homogat", "dsrnn", "astar_cnn", "drl_vo"} <= set(names)

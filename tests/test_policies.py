@@ -394,7 +394,7 @@ def test_a_network_built_for_one_setting_drives_every_other():
     # DS-RNN keeps a recurrent state per person and obstacle slot; the settings allow
     # different numbers of both (more_crowded 16 people, train 11), so the same weights
     # must drive each, as a 500-episode test run of a `train` model does.
-    from heightnav.eval.runner import run_episodes
+    from heightnav.policies.episodes import run_episodes
 
     people = {"more_crowded": 16, "train": 11}
     assert make("dsrnn", scenario="less_crowded").num_humans < people["train"]

@@ -3,18 +3,22 @@
 import csv
 import json
 import os
+import shutil
 import signal
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 from heightnav.config import ConfigError
-from heightnav.rl.checkpoint import CheckpointError, load_checkpoint, load_policy
-from heightnav.rl.config import load_train_config
-from heightnav.rl.ppo import Trainer, TrainingDiverged
+from heightnav.core.checkpoint import CheckpointError, load_checkpoint
+from heightnav.policies.spec import load_policy
+from heightnav.rl.config import TrainConfig, load_train_config
+from heightnav.rl.ppo import TrainingDiverged
 from heightnav.rl.storage import compute_gae
+from heightnav.rl.trainer import Trainer
 
 # no humans, at most one obstacle, short episodes in a small arena
 TINY = ["world.arena_size=6", "world.max_steps=120", "humans.count_min=0",
@@ -149,7 +153,7 @@ def test_bad_checkpoints_give_clear_errors(tmp_path):
     with pytest.raises(CheckpointError, match="no such file"):
         load_checkpoint(tmp_path / "missing.pt")
     # a checkpoint whose stored network does not match its weights, or cannot be built
-    from heightnav.rl.checkpoint import save_checkpoint
+    from heightnav.core.checkpoint import save_checkpoint
 
     data = load_checkpoint(out / "checkpoints" / "latest.pt")
     cases = [
@@ -302,3 +306,29 @@ def test_value_loss_on_hand_made_tensors():
     # (0.81, max(0.01, 0.64), max(0.25, 0.64)) = (0.81, 0.64, 0.64)
     assert value_loss(new, old, ret, 0.2).item() == pytest.approx(
         0.5 * (0.81 + 0.64 + 0.64) / 3)
+
+
+def test_a_checkpoint_written_before_the_ppo_split_resumes(tmp_path):
+    """tests/data/checkpoint_2026-12-19.pt: 3 updates of a tiny HEIGHT run written by the
+    trainer before it was split into rl.ppo / rl.trainer / rl.callbacks (commit ccbaa2a).
+    Resumed here, it finishes its schedule with the counters, the learning-rate schedule
+    and the losses the old trainer logged when it resumed the same file (the .json)."""
+    data = Path(__file__).parent / "data"
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    shutil.copy(data / "checkpoint_2026-12-19.pt", run / "checkpoints" / "latest.pt")
+    torch.set_num_threads(1)
+    trainer = Trainer(TrainConfig(), run, resume=True, progress=False)
+    assert (trainer.update, trainer.global_step, trainer.num_updates) == (3, 384, 6)
+    trainer.train()
+    rows = list(csv.DictReader(open(run / "progress.csv")))
+    expected = json.loads((data / "checkpoint_2026-12-19.json").read_text())
+    assert [int(r["update"]) for r in rows] == [4, 5, 6]
+    for row, want in zip(rows, expected, strict=True):
+        for key in ("timesteps", "episodes", "learning_rate"):
+            assert float(row[key]) == pytest.approx(want[key], rel=1e-12), key
+        for key in ("value_loss", "entropy", "grad_norm"):
+            assert float(row[key]) == pytest.approx(want[key], rel=1e-3), key
+        for key in ("policy_loss", "approx_kl"):
+            assert float(row[key]) == pytest.approx(want[key], rel=1e-2, abs=1e-6), key
+    assert load_checkpoint(run)["counters"]["update"] == 6

@@ -17,10 +17,10 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 
 from heightnav.config import load_scenario  # noqa: E402
+from heightnav.core.checkpoint import shipped_checkpoint  # noqa: E402
 from heightnav.deploy.controller import ActionIntegrator  # noqa: E402
 from heightnav.deploy.harness import cmd_to_action, run_in_process  # noqa: E402
 from heightnav.deploy.ros_node import PolicyNode, set_yaw, yaw_of  # noqa: E402
-from heightnav.rl.checkpoint import shipped_checkpoint  # noqa: E402
 
 CKPT = shipped_checkpoint("height")
 needs_ckpt = pytest.mark.skipif(CKPT is None, reason="no shipped HEIGHT checkpoint")

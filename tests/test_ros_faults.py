@@ -17,8 +17,8 @@ rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Twist  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 
+from heightnav.core.checkpoint import shipped_checkpoint  # noqa: E402
 from heightnav.deploy.ros_node import set_yaw  # noqa: E402
-from heightnav.rl.checkpoint import shipped_checkpoint  # noqa: E402
 
 CKPT = shipped_checkpoint("height")
 pytestmark = pytest.mark.skipif(CKPT is None, reason="no shipped HEIGHT checkpoint")
@@ -157,8 +157,8 @@ def _fails_at_start(tmp_path, *ros_args, policy=None):
 
 def test_node_refuses_what_it_cannot_run(tmp_path):
     from heightnav.config import load_scenario
+    from heightnav.core.checkpoint import save_checkpoint
     from heightnav.policies import make, sensor_overrides
-    from heightnav.rl.checkpoint import save_checkpoint
 
     scenario = load_scenario("train", sensor_overrides("dsrnn"))
     net = make("dsrnn", scenario=scenario)

@@ -12,7 +12,7 @@ import time
 import yaml
 from test_rl import TINY
 
-from heightnav.rl.checkpoint import load_checkpoint
+from heightnav.core.checkpoint import load_checkpoint
 from heightnav.sweep import status
 
 
@@ -331,7 +331,7 @@ def test_a_packed_sweep_goes_on_where_the_original_stopped(tmp_path):
 
     from heightnav.eval.evaluate import evaluate, write_results
     from heightnav.rl.config import load_train_config
-    from heightnav.rl.ppo import Trainer
+    from heightnav.rl.trainer import Trainer
     from heightnav.sweep import SweepError, _spec_for, pack_sweep, trials
 
     _base(tmp_path)

@@ -105,7 +105,8 @@ def test_seed_lists_and_bad_input(tmp_path):
 
 def test_failures_page_from_eval(tmp_path):
     """``eval --save-failures`` writes a GIF per failure and one page holding them all."""
-    from heightnav.eval.evaluate import evaluate, save_failures
+    from heightnav.eval.evaluate import evaluate
+    from heightnav.viz.failures import save_failures
 
     results = evaluate("goal_seeker", "train", episodes=6, progress=False)
     failed = [r for r in results["scenarios"]["train"]["records"] if r["outcome"] != "success"]

@@ -15,8 +15,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_rl import TINY, _tiny_config
 
-from heightnav.rl.checkpoint import load_checkpoint
-from heightnav.rl.ppo import Trainer, combine_moments
+from heightnav.core.checkpoint import load_checkpoint
+from heightnav.rl.ppo import combine_moments
+from heightnav.rl.trainer import Trainer
 from heightnav.rl.workers import Group
 from heightnav.sim.state import REWARD_TERMS
 
@@ -90,12 +91,11 @@ def test_two_workers_take_the_same_step_as_one_process(tmp_path):
                                                "learning_rate": 1e-3})
     single = Trainer(_tiny_config(**kw), tmp_path / "one", progress=False, world=1, bf16=False)
     # a real rollout of the single-process trainer, with everything it needs filled in
-    single._ep_terms = []
-    single._disc_return = np.zeros(single.local_envs)
     obs = single._start_envs()
     state = single.net.initial_state(8)
     start = torch.ones(8, dtype=torch.bool)
-    single._collect(obs, state, start, np.zeros(8), np.zeros((8, len(REWARD_TERMS))))
+    single.ppo.collect(single.env, obs, state, start, np.zeros(8),
+                       np.zeros((8, len(REWARD_TERMS))), np.zeros(8))
     b = single.buffer
     ref = {"obs": b.obs, **{n: getattr(b, n).clone() for n in (
         "actions", "log_probs", "values", "rewards", "dones", "episode_starts",
@@ -112,14 +112,14 @@ def test_two_workers_take_the_same_step_as_one_process(tmp_path):
     results = [None, None]
 
     def run(r):
-        results[r] = ranks[r]._update()
+        results[r] = ranks[r].ppo.update()
 
     threads = [threading.Thread(target=run, args=(r,)) for r in (0, 1)]
     for th in threads:
         th.start()
     for th in threads:
         th.join()
-    expected = single._update()
+    expected = single.ppo.update()
     for name, p in single.net.named_parameters():
         p0 = dict(ranks[0].net.named_parameters())[name]
         p1 = dict(ranks[1].net.named_parameters())[name]
@@ -211,7 +211,7 @@ def test_sigterm_to_rank_0_stops_every_worker_with_a_checkpoint(tmp_path):
 LATE_SIGNAL = """
 import os, signal, sys
 from heightnav import cli
-from heightnav.rl.ppo import Trainer
+from heightnav.rl.trainer import Trainer
 share = Trainer._share_episodes
 def late(self, finished):
     share(self, finished)
@@ -240,7 +240,7 @@ def test_a_signal_just_after_the_gather_stops_every_rank_after_the_same_update(t
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA GPU on this machine")
 def test_training_on_cuda_runs_updates_and_its_checkpoint_loads_on_cpu(tmp_path):
-    from heightnav.rl.checkpoint import load_policy
+    from heightnav.policies.spec import load_policy
 
     cfg = _tiny_config(total_steps=4 * 128, rollout_steps=8, num_envs=16, device="cuda",
                        ppo={"num_minibatches": 2, "epochs": 1})
@@ -267,10 +267,10 @@ def test_a_resumed_run_keeps_the_precision_auto_settled_on(tmp_path, monkeypatch
 
     ckpt["config"]["bf16"] = "auto"
     _torch.save(ckpt, out / "checkpoints" / "latest.pt")
-    from heightnav.rl import hardware
+    from heightnav.rl import hardware, precision
 
-    monkeypatch.setattr(Trainer, "_choose_bf16",
-                        lambda self: pytest.fail("a resumed run timed bf16 again"))
+    monkeypatch.setattr(precision, "choose_bf16",
+                        lambda *a: pytest.fail("a resumed run timed bf16 again"))
     monkeypatch.setattr(hardware, "cpu_bf16_units", lambda: True)
     resumed = Trainer(cfg, out, resume=True, progress=False)
     assert resumed.cfg.bf16 == "auto" and resumed.bf16 is True

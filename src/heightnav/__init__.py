@@ -11,7 +11,7 @@ from . import _numba_cache  # noqa: F401  (first: the kernels' cache folder, key
 from ._version import __version__
 from .api import LoadedPolicy, load, make_env
 from .config import ConfigError, ScenarioConfig, default_config, load_scenario
-from .sim.gym import register_envs
+from .gym import register_envs
 
 __all__ = ["ConfigError", "LoadedPolicy", "ScenarioConfig", "default_config", "load",
            "load_scenario", "make_env", "__version__"]

@@ -164,8 +164,9 @@ def load(spec: str | Path = "height", runtime: str = "auto", seed: int = 0) -> L
     else NumPy), ``numpy`` or ``torch``; ``seed``: the NumPy runtime's sampling."""
     import heightnav.modelfile as modelfile
 
-    from .extras import RUNTIMES, has_torch, require_torch
+    from .extras import RUNTIMES
     from .policies import PLANNERS
+    from .policies.spec import load_trained
 
     spec = str(spec)
     if runtime not in RUNTIMES:
@@ -179,24 +180,9 @@ def load(spec: str | Path = "height", runtime: str = "auto", seed: int = 0) -> L
             f"policy {spec!r}: not a planner ({', '.join(PLANNERS)}), a shipped model "
             f"({', '.join(modelfile.shipped_names())}) or a model / checkpoint file")
     label = spec if shipped is not None else f"{path.name}"
-    use_numpy = runtime == "numpy" or (runtime == "auto" and not has_torch())
-    if use_numpy and modelfile.is_model_file(path):
-        from .policies.numpy_nets import numpy_network
-
-        model = modelfile.load_model_file(path)
-        scenario = ScenarioConfig.from_dict(model.scenario)
-        net = numpy_network(model.policy, model.weights, model.policy_kwargs, scenario)
-        return LoadedPolicy(model.policy, label, net, scenario, "numpy", seed)
-    if use_numpy:
-        require_torch(f"policy {spec!r} (a training checkpoint)")
-        raise ValueError(f"policy {spec!r}: the NumPy runtime runs model files "
-                         f"({modelfile.SUFFIX}), not training checkpoints")
-    require_torch(f"policy {spec!r} on the torch runtime")
-    from .rl.checkpoint import load_checkpoint, network_from_checkpoint
-
-    data = load_checkpoint(path)
-    net, scenario = network_from_checkpoint(data, str(path))
-    return LoadedPolicy(data["config"]["policy"], label, net, scenario, "torch", seed)
+    trained = load_trained(path, spec, runtime)
+    return LoadedPolicy(trained.name, label, trained.network, trained.scenario,
+                        trained.runtime, seed)
 
 
 def make_env(scenario: str | Path | ScenarioConfig = "train", num_envs: int | None = None,
@@ -206,7 +192,7 @@ def make_env(scenario: str | Path | ScenarioConfig = "train", num_envs: int | No
     with ``policy``'s sensors switched on, and ``policy`` bound to it."""
     import gymnasium
 
-    from .sim.gym import ENV_ID, CrowdNavVectorEnv
+    from .gym import ENV_ID, CrowdNavVectorEnv
 
     settings = dict(overrides or {})
     if policy is not None:

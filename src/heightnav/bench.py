@@ -231,16 +231,16 @@ def time_train(data: dict, updates: int, warmup: int = 2) -> dict[str, float]:
 
     import torch
 
-    from .rl import ppo
     from .rl.config import load_train_config
+    from .rl.trainer import Trainer
 
     cfg = load_train_config({**data, "eval_every": 0, "checkpoint_every": 10**6,
                              "total_steps": 10**9})
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = ppo.Trainer(cfg, tmp, progress=False)
+        trainer = Trainer(cfg, tmp, progress=False)
         parts = {"sim": 0.0, "forward": 0.0}
         marks: list[dict[str, float]] = []
-        env_step, net_call, update_call = trainer.env.step, trainer.net.forward, trainer._update
+        env_step, net_call, update_call = trainer.env.step, trainer.net.forward, trainer.ppo.update
 
         def timed_step(*a, **k):
             t0 = time.perf_counter()
@@ -260,7 +260,7 @@ def time_train(data: dict, updates: int, warmup: int = 2) -> dict[str, float]:
             return update_call(*a, **k)
 
         trainer.env.step, trainer.net.forward = timed_step, timed_forward
-        trainer._update = marked_update
+        trainer.ppo.update = marked_update
         trainer.train(max_updates=warmup + updates)
         rows = list(csv.DictReader(open(f"{tmp}/progress.csv")))[warmup:]
         workers, bf16, threads = trainer.world, trainer.bf16, torch.get_num_threads()

@@ -5,7 +5,7 @@ one needs numpy only (no torch, no pickle: ``allow_pickle=False``), so the NumPy
 (:mod:`heightnav.policies.numpy_nets`) runs shipped models on a machine without torch,
 and torch builds the same network from the same arrays. Training checkpoints (with the
 optimizer and RNG states for ``--resume``) stay ``torch.save`` files
-(:mod:`heightnav.rl.checkpoint`).
+(:mod:`heightnav.core.checkpoint`).
 
 The header (array ``__meta__``, UTF-8 JSON) holds ``format``, ``version``, the training
 ``config`` (``policy``, ``policy_kwargs``, ...), the resolved ``scenario`` and the

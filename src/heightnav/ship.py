@@ -45,8 +45,8 @@ def ship_run(run_dir: str | Path, name: str, models_dir: str | Path = "models",
     """Write the model folder of the finished run ``run_dir`` as ``name``; returns it.
     ``command`` is the card's training command (default: ``heightnav train`` with the
     run's config). An existing card or weights file is refused unless ``overwrite``."""
+    from .core.checkpoint import load_checkpoint, write_model_file
     from .eval.plots import plot_learning_curve
-    from .rl.checkpoint import load_checkpoint, write_model_file
 
     run_dir = Path(run_dir)
     if not NAME_PATTERN.fullmatch(name):
@@ -148,7 +148,7 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
                title: str | None = None) -> str:
     """The Markdown card of a shipped model (see the module docstring)."""
     from .modelfile import SHIPPED_DIR
-    from .rl.checkpoint import network_from_checkpoint
+    from .policies.spec import network_from_checkpoint
 
     cfg, counters, runtime = ckpt["config"], ckpt.get("counters", {}), ckpt.get("runtime", {})
     net, _scenario = network_from_checkpoint(ckpt)

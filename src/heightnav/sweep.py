@@ -77,7 +77,7 @@ class Trial:
 
     def progress(self) -> tuple[int, int]:
         """(updates done, updates in the schedule) from the trial's last checkpoint."""
-        from .rl.checkpoint import CheckpointError, load_checkpoint
+        from .core.checkpoint import CheckpointError, load_checkpoint
 
         latest = self.folder / "checkpoints" / "latest.pt"
         if not latest.exists():
@@ -530,7 +530,7 @@ def pack_sweep(out: str | Path, dest: str | Path) -> list[str]:
     Returns one line per trial packed."""
     import gzip
 
-    from .rl.checkpoint import strip_checkpoint
+    from .core.checkpoint import strip_checkpoint
 
     out, dest = Path(out), Path(dest)
     spec = _spec_for(None, out)

@@ -59,10 +59,10 @@ def run(args: argparse.Namespace) -> int:
         EVAL_THREADS,
         evaluate,
         format_summary,
-        save_failures,
         select_checkpoint,
         write_results,
     )
+    from ..viz.failures import save_failures
 
     threads = EVAL_THREADS if args.threads is None else args.threads
     policy = args.policy

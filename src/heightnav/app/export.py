@@ -28,7 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..rl.checkpoint import write_model_file
+    from ..core.checkpoint import write_model_file
 
     if args.numpy:
         print("heightnav export: --numpy is gone: a model file (--weights NAME.npz) is what "

@@ -28,7 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..rl.ppo import train
+    from ..rl.launch import train
 
     if args.resume:
         if args.config or args.policy or args.scenario or args.init:

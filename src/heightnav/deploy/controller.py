@@ -89,7 +89,7 @@ def load_runtime(policy: str) -> Runtime:
 
     require_torch(f"policy {str(policy)!r} (a training checkpoint)")
     from ..policies.height import HeightNet
-    from ..rl.checkpoint import load_policy
+    from ..policies.spec import load_policy
 
     net, scenario = load_policy(policy)
     lookahead = float(getattr(net, "subgoal_lookahead", 0.0))

@@ -129,7 +129,8 @@ def export_graph(checkpoint: str | Path, path: str | Path, fmt: str | None = Non
     default from the suffix)."""
     import torch
 
-    from ..rl.checkpoint import load_checkpoint, load_policy
+    from ..core.checkpoint import load_checkpoint
+    from ..policies.spec import load_policy
 
     path = Path(path)
     fmt = format_of(path, fmt)

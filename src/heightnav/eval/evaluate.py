@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from ..config import scenario_names
+from ..core.metrics import SEVERE_FALLBACKS, summarize
 from ..extras import has_torch, is_torch_module, require_torch
+from ..policies.episodes import run_episodes
 from ..seeds import TEST_SEED_BASE
-from .metrics import SEVERE_FALLBACKS, summarize
-from .runner import run_episodes
 
 # scenarios of the paper's Table II
 TABLE_SCENARIOS = ("train", "less_crowded", "more_crowded", "less_constrained",
@@ -99,7 +99,7 @@ MAX_TEST_SEEDS = 10**12
 
 FALLBACK_LIMIT = 0.01
 """Largest share of a scenario's test episodes that may start from a severe placement
-fallback (:data:`~heightnav.eval.metrics.SEVERE_FALLBACKS`) before eval refuses to run
+fallback (:data:`~heightnav.core.metrics.SEVERE_FALLBACKS`) before eval refuses to run
 it without ``allow_fallbacks``: beyond it the numbers describe another world."""
 
 
@@ -205,8 +205,9 @@ def training_worlds(checkpoint: str | Path) -> list[tuple[Any, float]]:
     """(scenario, share of the envs) of each world a checkpoint's run trained in: its
     scenario, and those of its ``mix`` with the run's overrides and the network's
     sensors."""
+    from ..core.checkpoint import load_checkpoint
     from ..policies import sensor_overrides
-    from ..rl.checkpoint import load_checkpoint, network_from_checkpoint
+    from ..policies.spec import network_from_checkpoint
     from ..rl.config import load_train_config
 
     data = load_checkpoint(checkpoint)
@@ -262,39 +263,6 @@ def _select_checkpoint(run_dir, last, metric, episodes, scenario, num_envs, prog
                   "episodes" + (" per world" if len(worlds) > 1 else ""))
     best = max(range(len(scores)), key=lambda i: (scores[i][key], i))
     return candidates[best], scores
-
-
-def save_failures(results: dict[str, Any], out_dir: str | Path, limit: int = 20) -> list[Path]:
-    """Render the failed episodes (collision / timeout) of an evaluation as GIFs, and
-    all of them in one viewer page (``failures.html``, :mod:`heightnav.viz.viewer`)."""
-    from ..policies.spec import resolve
-    from ..viz.recording import EpisodeRecorder
-    from ..viz.render import record_episode, save_frames
-    from ..viz.viewer import write_page
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    recorded = []
-    for name, summary in results["scenarios"].items():
-        failed = [r for r in summary["records"] if r["outcome"] != "success"][:limit]
-        stem = Path(name).stem  # a scenario given as a YAML path
-        if not failed:
-            continue
-        r = resolve(results["policy"], name)  # once per scenario: one checkpoint read
-        for rec in failed:
-            recorder = EpisodeRecorder()
-            frames, replay = record_episode(r.env, r.policy, rec["seed"],
-                                            title=rec["outcome"], recorder=recorder)
-            if replay.get("outcome") != rec["outcome"]:
-                print(f"warning: seed {rec['seed']} replayed as {replay.get('outcome')}, "
-                      f"evaluated as {rec['outcome']}")
-            recorded.append(recorder.episode(r.label, stem, rec["seed"], replay))
-            written.append(save_frames(frames, out / f"{stem}_{rec['seed']}_{rec['outcome']}.gif"))
-    if recorded:
-        written.append(write_page(recorded, out / "failures.html",
-                                  f"failures of {results['policy']}"))
-    return written
 
 
 def write_results(results: dict[str, Any], json_path: str | None, csv_path: str | None) -> None:

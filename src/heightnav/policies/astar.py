@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from ..sim.geometry import obstacle_distance, wall_distance
+from ..sim.wrappers import ObservationWrapper
 
 
 class PathResult(NamedTuple):
@@ -314,6 +315,8 @@ class PlannerInputs:
     must not value an ending episode with the next one's sub-goal).
     """
 
+    shapes = PLANNER_SHAPES
+
     def __init__(self, env: Any, keys: tuple[str, ...], lookahead: float = 0.8) -> None:
         self.keys = tuple(k for k in keys if k in PLANNER_KEYS)
         self.follower = AStarPurePursuit(env, lookahead=lookahead) if self.keys else None
@@ -363,47 +366,18 @@ class PlannerInputs:
                    getattr(policy, "subgoal_lookahead", 0.0) or 0.8)
 
 
-class PlannerObservations:
+class PlannerObservations(ObservationWrapper):
     """A :class:`~heightnav.sim.env.BatchedNavEnv` whose observations carry the planner
-    inputs a policy reads: ``reset``, ``reset_envs`` and ``step`` return them, the
-    ``final_obs`` of ended episodes carries each ending episode's own (see
-    :meth:`PlannerInputs.after_step`), and :meth:`observation_shapes` lists them. Every
-    other attribute is the wrapped env's (``state``, ``cfg``, ``num_envs``, ...).
-    """
+    inputs a policy reads (:class:`~heightnav.sim.wrappers.ObservationWrapper` with
+    :class:`PlannerInputs`): the ``final_obs`` of ended episodes carries each ending
+    episode's own (see :meth:`PlannerInputs.after_step`)."""
 
     def __init__(self, env: Any, keys: tuple[str, ...] = (), lookahead: float = 0.8,
                  inputs: PlannerInputs | None = None) -> None:
-        self.env = env
-        self.inputs = inputs if inputs is not None else PlannerInputs(env, keys, lookahead)
+        super().__init__(env, inputs if inputs is not None
+                         else PlannerInputs(env, keys, lookahead))
 
     @classmethod
     def for_policy(cls, env: Any, policy: Any) -> PlannerObservations:
         """The wrapper with the inputs ``policy`` reads (none for planners)."""
         return cls(env, inputs=PlannerInputs.for_policy(env, policy))
-
-    def __getattr__(self, name: str) -> Any:
-        if name in ("env", "inputs"):  # not set yet (e.g. while unpickling)
-            raise AttributeError(name)
-        return getattr(self.env, name)
-
-    @property
-    def keys(self) -> tuple[str, ...]:
-        return self.inputs.keys
-
-    def observation_shapes(self) -> dict[str, tuple[tuple[int, ...], Any]]:
-        """The env's observation shapes plus those of the planner keys."""
-        shapes = self.env.observation_shapes()
-        shapes.update({k: PLANNER_SHAPES[k] for k in self.keys})
-        return shapes
-
-    def reset(self, *args: Any, **kwargs: Any) -> tuple[dict[str, np.ndarray], dict]:
-        obs, info = self.env.reset(*args, **kwargs)
-        return self.inputs(obs), info
-
-    def reset_envs(self, mask: np.ndarray, seeds: np.ndarray) -> dict[str, np.ndarray]:
-        return self.inputs(self.env.reset_envs(mask, seeds))
-
-    def step(self, actions: np.ndarray) -> tuple:
-        obs, reward, term, trunc, info = self.env.step(actions)
-        obs, info = self.inputs.after_step(obs, info)
-        return obs, reward, term, trunc, info

@@ -225,7 +225,7 @@ class DSRNN(RecurrentActorCritic):
             raise ValueError(f"the observation has {slots[0]} person and {slots[1]} obstacle "
                              f"slots, the network's states {self.num_humans} and "
                              f"{self.num_obstacles}: call fit_scenario with the scenario "
-                             "driven (eval.runner.bind_to_env does)")
+                             "driven (policies.episodes.bind_to_env does)")
         feats, humans = robot_frame(robot_raw, obs["humans"].float())
         n = robot_raw.shape[0]
         corners = obs["obstacle_vertices"].float().view(n, self.num_obstacles * 4, 2)

@@ -1,4 +1,4 @@
-"""The one interface every policy meets when it drives a batch of envs.
+"""Drivers that make every network and planner a :class:`~heightnav.core.protocols.Policy`.
 
     state = policy.initial_state(batch)
     actions, state = policy.act(obs, state, episode_start)   # obs: (B, ...) arrays
@@ -13,24 +13,15 @@ viewers. No torch import unless a torch network is wrapped.
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 
+from ..core.protocols import Policy
 from ..extras import is_torch_module
 
-
-@runtime_checkable
-class Policy(Protocol):
-    obs_keys: tuple[str, ...]
-    """The observation keys it reads (planners: none; they read the env they are bound to)."""
-
-    def initial_state(self, batch: int) -> Any:
-        """The recurrent state before the first step of ``batch`` envs (None: stateless)."""
-
-    def act(self, obs: dict[str, np.ndarray], state: Any,
-            episode_start: np.ndarray) -> tuple[np.ndarray, Any]:
-        """Actions (B,) int and the state after this step."""
+__all__ = ["Policy", "PlannerPolicy", "RuntimePolicy", "TorchPolicy", "as_policy",
+           "is_network", "sample_actions"]
 
 
 class PlannerPolicy:

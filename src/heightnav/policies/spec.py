@@ -2,7 +2,9 @@
 model's name (``height``: the trained model in the package), ``untrained:<network>``, or
 a checkpoint file, resolved once (a checkpoint is read once) with the
 policy's sensor overrides applied to the scenario. The CLI, evaluation, the viewer and
-video rendering all go through :func:`resolve`.
+video rendering all go through :func:`resolve`; :func:`load_trained` (weights on a
+runtime) serves it and the Python API alike, :func:`network_from_checkpoint` builds the
+torch network a checkpoint holds.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ScenarioConfig, load_scenario
-from ..extras import RUNTIMES
+from ..extras import RUNTIMES, has_torch, require_torch
 
 UNTRAINED = "untrained:"
 """Prefix of a spec for a randomly initialised network (``untrained:height``)."""
@@ -39,16 +41,13 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     """The policy named by ``spec`` on ``scenario`` (with ``overrides`` first, then the
     policy's sensor overrides), and an env of it; a trained network runs on ``runtime``
     (:data:`RUNTIMES`)."""
-    import heightnav.modelfile as modelfile
-
-    from ..extras import has_torch, require_torch
     from ..modelfile import shipped_model, shipped_names
     from ..sim.env import BatchedNavEnv
     from . import NETWORKS, PLANNERS, make, sensor_overrides
 
     if runtime not in RUNTIMES:
         raise ValueError(f"runtime {runtime!r}: one of {', '.join(RUNTIMES)}")
-    data = model = None
+    trained = None
     untrained = spec.startswith(UNTRAINED)
     shipped = None if untrained or spec in PLANNERS else shipped_model(spec)
     if untrained:
@@ -62,21 +61,8 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     elif shipped is not None or Path(spec).exists():
         # a shipped model by name (height, height_hallway, ...), a model file or a
         # checkpoint (file or run folder)
-        path = shipped or Path(spec)
-        if runtime == "numpy" or (runtime == "auto" and not has_torch()):
-            if not modelfile.is_model_file(path):
-                require_torch(f"policy {spec!r} (a training checkpoint)")
-                raise ValueError(f"policy {spec!r}: the NumPy runtime runs model files "
-                                 f"({modelfile.SUFFIX}: shipped models, `heightnav sweep "
-                                 "--ship`), not training checkpoints")
-            model = modelfile.load_model_file(path)
-            name = model.policy
-        else:
-            require_torch(f"policy {spec!r} on the torch runtime")
-            from ..rl.checkpoint import load_checkpoint
-
-            data = load_checkpoint(path)
-            name = data["config"]["policy"]
+        trained = load_trained(shipped or Path(spec), spec, runtime)
+        name = trained.name
     elif spec in NETWORKS:
         # a network name with no trained model: never an untrained network by accident
         raise FileNotFoundError(
@@ -92,19 +78,97 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
     cfg = load_scenario(scenario, [*(overrides or []), *extra])
     env = BatchedNavEnv(cfg, num_envs=num_envs, autoreset=autoreset)
-    if model is not None:
-        from .numpy_nets import numpy_network
-
-        policy = numpy_network(name, model.weights, model.policy_kwargs,
-                               ScenarioConfig.from_dict(model.scenario))
-        label = spec if shipped is not None else f"{name}:{spec}"
-    elif data is not None:
-        from ..rl.checkpoint import network_from_checkpoint
-
-        policy = network_from_checkpoint(data, str(shipped or spec))[0]
+    if trained is not None:
+        policy = trained.network
         label = spec if shipped is not None else f"{name}:{spec}"
     elif untrained:
         policy, label = make(name, scenario=cfg).eval(), f"{name} (untrained)"
     else:
         policy, label = make(name, env), name
     return ResolvedPolicy(policy, env, name, label, cfg)
+
+
+@dataclass
+class TrainedNetwork:
+    name: str
+    """The network's registered name (``height``, ``dsrnn``, ...)."""
+    network: Any
+    """A torch network in eval mode, or a NumPy runtime."""
+    scenario: ScenarioConfig
+    """The scenario it was trained on (as stored with the weights)."""
+    runtime: str
+    """``numpy`` or ``torch``."""
+
+
+def load_trained(path: str | Path, spec: str, runtime: str = "auto") -> TrainedNetwork:
+    """The network in a model file or checkpoint at ``path`` on ``runtime`` (``auto``:
+    torch where installed, otherwise NumPy, which runs model files only); ``spec`` is
+    how errors name it."""
+    import heightnav.modelfile as modelfile
+
+    if runtime == "numpy" or (runtime == "auto" and not has_torch()):
+        if not modelfile.is_model_file(path):
+            require_torch(f"policy {spec!r} (a training checkpoint)")
+            raise ValueError(f"policy {spec!r}: the NumPy runtime runs model files "
+                             f"({modelfile.SUFFIX}: shipped models, `heightnav sweep "
+                             "--ship`), not training checkpoints")
+        from .numpy_nets import numpy_network
+
+        model = modelfile.load_model_file(path)
+        scenario = ScenarioConfig.from_dict(model.scenario)
+        net = numpy_network(model.policy, model.weights, model.policy_kwargs, scenario)
+        return TrainedNetwork(model.policy, net, scenario, "numpy")
+    require_torch(f"policy {spec!r} on the torch runtime")
+    from ..core.checkpoint import load_checkpoint
+
+    data = load_checkpoint(path)
+    net, scenario = network_from_checkpoint(data, str(path))
+    return TrainedNetwork(data["config"]["policy"], net, scenario, "torch")
+
+
+def load_policy(path: str | Path) -> tuple[Any, ScenarioConfig]:
+    """The network stored in a checkpoint or model file (torch, eval mode) and its
+    scenario config."""
+    from ..core.checkpoint import load_checkpoint
+
+    return network_from_checkpoint(load_checkpoint(path), path)
+
+
+def network_from_checkpoint(data: dict[str, Any], path: str | Path = "<memory>"
+                            ) -> tuple[Any, ScenarioConfig]:
+    """The torch network (eval mode) and scenario of a loaded checkpoint's contents."""
+    from ..core.checkpoint import CheckpointError
+    from . import make
+
+    name = f"checkpoint {str(path)!r}"
+    missing = [k for k in ("config", "scenario", "model") if k not in data]
+    cfg = data.get("config")
+    if not missing and not (isinstance(cfg, dict) and isinstance(cfg.get("policy"), str)):
+        missing = ["config.policy"]
+    if missing:
+        raise CheckpointError(f"{name}: not a heightnav policy checkpoint (no "
+                              f"{', '.join(missing)})")
+    kwargs = cfg.get("policy_kwargs") or {}
+    if not isinstance(kwargs, dict) or not isinstance(data["model"], dict):
+        raise CheckpointError(f"{name}: config.policy_kwargs and model must be mappings")
+    try:
+        scenario = ScenarioConfig.from_dict(data["scenario"])
+        net = make(cfg["policy"], scenario=scenario, **kwargs)
+    except (TypeError, ValueError, KeyError) as err:
+        # a network the stored settings cannot build (renamed argument, other version)
+        raise CheckpointError(f"{name}: its network {cfg['policy']!r} with "
+                              f"policy_kwargs {kwargs} cannot be built here: "
+                              f"{type(err).__name__}: {err}") from None
+    try:
+        net.load_state_dict(data["model"])
+    except (RuntimeError, TypeError, KeyError, AttributeError) as err:
+        raise CheckpointError(f"{name}: weights do not fit the {cfg['policy']!r} "
+                              f"network: {str(err)[:500]}") from None
+    bad = [k for k, v in net.state_dict().items()
+           if v.is_floating_point() and not bool(v.isfinite().all())]
+    if bad:
+        # a diverged training run: every action from it would be argmax(NaN)
+        raise CheckpointError(f"{name}: weights hold NaN or inf ({', '.join(bad[:3])}"
+                              f"{', ...' if len(bad) > 3 else ''}); the training diverged "
+                              "before this checkpoint: use an earlier one")
+    return net.eval(), scenario

@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 from .config import load_train_config
-from .ppo import Trainer
+from .trainer import Trainer
 from .workers import join_group
 
 

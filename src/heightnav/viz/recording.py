@@ -74,7 +74,7 @@ def play_episode(env: Any, policy: Any, seed: int, max_steps: int | None = None,
     if env.num_envs != 1:
         raise ValueError("play_episode needs a BatchedNavEnv with num_envs=1")
     env.autoreset = False
-    from ..eval.runner import bind_to_env
+    from ..policies.episodes import bind_to_env
     from ..policies.protocol import as_policy, is_network
 
     network = is_network(policy)

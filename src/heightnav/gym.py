@@ -1,4 +1,5 @@
-"""Gymnasium adapters around :class:`~heightnav.sim.env.BatchedNavEnv`.
+"""Gymnasium adapters around :class:`~heightnav.sim.env.BatchedNavEnv` (above `viz`, which
+draws ``render_mode="rgb_array"`` frames).
 
 ``gymnasium.make("heightnav/CrowdNav-v0", scenario="train")`` gives :class:`CrowdNavEnv`
 (a batch of one, no autoreset: call ``reset`` after an episode ends);
@@ -63,7 +64,7 @@ class CrowdNavEnv(gymnasium.Env):
 
     def __init__(self, scenario: str = "train", overrides: dict | list | None = None,
                  render_mode: str | None = None, **kwargs: Any) -> None:
-        from .env import BatchedNavEnv
+        from .sim.env import BatchedNavEnv
 
         if kwargs:
             overrides = dict(overrides or {}) | kwargs if not isinstance(overrides, list) \
@@ -97,7 +98,7 @@ class CrowdNavEnv(gymnasium.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from ..viz.render import render_frame
+        from .viz.render import render_frame
 
         return render_frame(self.engine, 0)
 
@@ -114,7 +115,7 @@ class CrowdNavVectorEnv(gymnasium.vector.VectorEnv):
 
     def __init__(self, num_envs: int = 1, scenario: str = "train",
                  overrides: dict | list | None = None, **kwargs: Any) -> None:
-        from .env import BatchedNavEnv
+        from .sim.env import BatchedNavEnv
 
         if kwargs:
             overrides = dict(overrides or {}) | kwargs
@@ -155,7 +156,7 @@ def register_envs() -> None:
         return
     gymnasium.register(
         id=ENV_ID,
-        entry_point="heightnav.sim.gym:CrowdNavEnv",
-        vector_entry_point="heightnav.sim.gym:CrowdNavVectorEnv",
+        entry_point="heightnav.gym:CrowdNavEnv",
+        vector_entry_point="heightnav.gym:CrowdNavVectorEnv",
         disable_env_checker=False,
     )

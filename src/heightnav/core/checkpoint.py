@@ -1,11 +1,12 @@
-"""Checkpoints: atomic writes, clear errors on bad files, and policy loading.
+"""The checkpoint format: atomic writes and clear errors on bad files.
 
 A checkpoint is a ``torch.save`` dict with ``format == "heightnav-checkpoint"``; it is
 loaded with ``weights_only=True`` (no arbitrary pickles). It holds the full training
 config, the resolved scenario, the network weights, the optimizer, the schedule
 counters, RNG states and the reward normalizer. Released models are model files
 (:mod:`heightnav.modelfile`, ``.npz``, no torch needed); :func:`load_checkpoint` reads
-them too, as a checkpoint with weights only.
+them too, as a checkpoint with weights only. The network a checkpoint holds is built by
+:func:`heightnav.policies.spec.network_from_checkpoint`.
 """
 
 from __future__ import annotations
@@ -63,50 +64,6 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
         if key not in data:
             raise CheckpointError(f"checkpoint {str(path)!r}: missing {key!r}")
     return data
-
-
-def load_policy(path: str | Path):
-    """The network stored in a checkpoint (eval mode) and its scenario config."""
-    return network_from_checkpoint(load_checkpoint(path), path)
-
-
-def network_from_checkpoint(data: dict[str, Any], path: str | Path = "<memory>"):
-    """The network (eval mode) and scenario of a loaded checkpoint's contents."""
-    from ..config import ScenarioConfig
-    from ..policies import make
-
-    name = f"checkpoint {str(path)!r}"
-    missing = [k for k in ("config", "scenario", "model") if k not in data]
-    cfg = data.get("config")
-    if not missing and not (isinstance(cfg, dict) and isinstance(cfg.get("policy"), str)):
-        missing = ["config.policy"]
-    if missing:
-        raise CheckpointError(f"{name}: not a heightnav policy checkpoint (no "
-                              f"{', '.join(missing)})")
-    kwargs = cfg.get("policy_kwargs") or {}
-    if not isinstance(kwargs, dict) or not isinstance(data["model"], dict):
-        raise CheckpointError(f"{name}: config.policy_kwargs and model must be mappings")
-    try:
-        scenario = ScenarioConfig.from_dict(data["scenario"])
-        net = make(cfg["policy"], scenario=scenario, **kwargs)
-    except (TypeError, ValueError, KeyError) as err:
-        # a network the stored settings cannot build (renamed argument, other version)
-        raise CheckpointError(f"{name}: its network {cfg['policy']!r} with "
-                              f"policy_kwargs {kwargs} cannot be built here: "
-                              f"{type(err).__name__}: {err}") from None
-    try:
-        net.load_state_dict(data["model"])
-    except (RuntimeError, TypeError, KeyError, AttributeError) as err:
-        raise CheckpointError(f"{name}: weights do not fit the {cfg['policy']!r} "
-                              f"network: {str(err)[:500]}") from None
-    bad = [k for k, v in net.state_dict().items()
-           if v.is_floating_point() and not bool(v.isfinite().all())]
-    if bad:
-        # a diverged training run: every action from it would be argmax(NaN)
-        raise CheckpointError(f"{name}: weights hold NaN or inf ({', '.join(bad[:3])}"
-                              f"{', ...' if len(bad) > 3 else ''}); the training diverged "
-                              "before this checkpoint: use an earlier one")
-    return net.eval(), scenario
 
 
 def checkpoint_of_model_file(model: modelfile.ModelFile) -> dict[str, Any]:
