@@ -102,12 +102,12 @@
   replace: "humans[b, k, 2] = S.vel[b, i, 1]"
   tests: [tests/test_env.py, tests/test_observer.py]
 - id: obstacle-gap-one-radius
-  file: src/heightnav/sim/world.py
+  file: src/heightnav/sim/placement.py
   find: "if dist - ra - rb >= gap:"
   replace: "if dist - ra >= gap:"
   tests: [tests/test_env.py]
 - id: human-clear-of-robot
-  file: src/heightnav/sim/world.py
+  file: src/heightnav/sim/placement.py
   find: "clearance = max(near, start_clearance) if k == 0 else near"
   replace: "clearance = near"
   tests: [tests/test_fidelity.py, tests/test_env.py]
@@ -268,7 +268,7 @@
   replace: "    while c < cap and out_mask[c]:\n        out[c, 0] = 0.0\n        out[c, 1] = 0.0\n        c += 1"
   tests: [tests/test_env.py::test_obstacle_circles_of_a_previous_world_never_linger]
 - id: humans-spawn-one-radius-apart
-  file: src/heightnav/sim/world.py
+  file: src/heightnav/sim/placement.py
   find: "(S.pos[b, j, 1] - y) ** 2 < (2 * hr + _CLEAR) ** 2:"
   replace: "(S.pos[b, j, 1] - y) ** 2 < (hr + _CLEAR) ** 2:"
   tests: [tests/test_env.py::test_humans_are_spawned_apart_by_two_radii_and_the_clearance]
@@ -278,7 +278,7 @@
   replace: "if d > P.detect_max:"
   tests: [tests/test_env.py::test_observation_matches_an_independent_numpy_computation]
 - id: free-goal-upper-half-only
-  file: src/heightnav/sim/world.py
+  file: src/heightnav/sim/placement.py
   find: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, -math.pi, math.pi)"
   replace: "dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)\n            ang = uniform_range(rng, b, 0.0, math.pi)"
   tests: [tests/test_env.py::test_without_a_start_goal_box_the_goal_is_any_direction_at_the_set_distance]
@@ -317,3 +317,18 @@
   find: "std.mean, std.var, std.count = ckpt[\"reward_norm\"]"
   replace: "std.mean = std.mean"
   tests: [tests/test_rl.py::test_a_checkpoint_written_before_the_ppo_split_resumes]
+- id: world-ignores-the-human-cap
+  file: src/heightnav/sim/world.py
+  find: "max_humans=cfg.sensors.max_humans or capacity,"
+  replace: "max_humans=capacity,"
+  tests: [tests/test_mixture.py::test_a_capped_human_set_holds_the_nearest_detected_humans]
+- id: world-drops-the-overrides-of-a-world
+  file: src/heightnav/sim/world.py
+  find: "        if not overrides:\n            return scenario\n"
+  replace: "        return scenario\n"
+  tests: [tests/test_world.py]
+- id: store-lists-every-file
+  file: src/heightnav/modelfile.py
+  find: "    return sorted(_manifest())"
+  replace: "    return sorted(p.stem for p in SHIPPED_DIR.glob(f\"*{SUFFIX}\"))"
+  tests: [tests/test_manifest.py]

@@ -4,6 +4,9 @@ a refactor changes nothing: record before, record after, compare bit for bit.
     python dev/trajectories.py record before.json
     python dev/trajectories.py record after.json
     python dev/trajectories.py compare before.json after.json
+
+``--seeds N`` records seeds 0..N-1 (default 3); the policies are every planner on
+``train`` and ``hallway`` and one shipped network of every kind on its scenario.
 """
 
 from __future__ import annotations
@@ -17,17 +20,14 @@ from heightnav.policies import PLANNERS
 from heightnav.viz.recording import load_recording, save_recording
 from heightnav.viz.viewer import record
 
-SEEDS = (0, 1, 2)
 SCENARIOS = ("train", "hallway")
+# one shipped network of every kind (HEIGHT, its hallway model, the learned baselines)
+NETWORKS = (("height", "train"), ("height_hallway", "hallway"), ("homogat", "train"),
+            ("dsrnn", "train"), ("astar_cnn", "train"), ("drl_vo", "train"))
 
 
 def specs() -> list[tuple[str, str]]:
-    from heightnav.core.checkpoint import shipped_checkpoint
-
-    out = [(p, s) for p in PLANNERS for s in SCENARIOS]
-    out.append((str(shipped_checkpoint("height")), "train"))
-    out.append((str(shipped_checkpoint("height_hallway")), "hallway"))
-    return out
+    return [(p, s) for p in PLANNERS for s in SCENARIOS] + list(NETWORKS)
 
 
 def main() -> int:
@@ -35,15 +35,18 @@ def main() -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("record")
     r.add_argument("out")
+    r.add_argument("--seeds", type=int, default=3, help="episodes per policy (seeds 0..N-1)")
     c = sub.add_parser("compare")
     c.add_argument("a")
     c.add_argument("b")
     args = ap.parse_args()
     if args.cmd == "record":
-        eps = []
+        eps, seeds = [], tuple(range(args.seeds))
         for policy, scenario in specs():
-            eps += record(policy, scenario, SEEDS)
-            print(f"{policy} on {scenario}: {[e['outcome'] for e in eps[-len(SEEDS):]]}")
+            eps += record(policy, scenario, seeds)
+            outcomes = [e["outcome"] for e in eps[-len(seeds):]]
+            print(f"{policy} on {scenario}: {outcomes.count('success')} of {len(seeds)} "
+                  "reached the goal", flush=True)
         save_recording(eps, args.out)
         return 0
     a, b = load_recording(args.a)["episodes"], load_recording(args.b)["episodes"]

@@ -57,4 +57,4 @@ def test_every_side_uses_the_one_action_space():
     with pytest.raises(ValueError, match="must be in"):
         from heightnav.deploy.controller import ActionIntegrator
 
-        ActionIntegrator(env.cfg).apply(N_ACTIONS)
+        ActionIntegrator(env.world.robot).apply(N_ACTIONS)

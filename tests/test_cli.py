@@ -112,7 +112,7 @@ def test_a_world_without_humans_runs_everywhere(tmp_path, capsys):
     for name in [*PLANNERS, *(n for n in NETWORKS if n != "dsrnn_circles")]:
         spec = name if name in PLANNERS else f"untrained:{name}"
         r = resolve(spec, "train", ZERO_HUMANS)
-        assert r.env.cfg.max_humans == 0
+        assert r.env.world.max_humans == 0
         play_episode(r.env, r.policy, 3, max_steps=15)  # no error is the assertion
     out = tmp_path / "z.png"
     assert main(["render", "--policy", "goal_seeker,height", "--seed", "1", "--max-steps",

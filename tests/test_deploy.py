@@ -164,7 +164,7 @@ def test_action_integrator_matches_the_simulator_commands():
     while compared < 400:
         env = BatchedNavEnv(cfg, 1, autoreset=False)
         env.reset(seeds=[seed])
-        integ = ActionIntegrator(cfg)
+        integ = ActionIntegrator(env.world.robot)
         # long runs of one action reach the limits; the rest is random
         actions = np.concatenate([np.full(15, rng.integers(0, 9)), rng.integers(0, 9, 60)])
         for a in actions:

@@ -588,7 +588,7 @@ def test_humans_are_spawned_apart_by_two_radii_and_the_clearance(scenario):
     """Every pair of humans of every generated world starts at least 2 x radius +
     the placement margin apart; the closest pairs come near that bound, so the rule is
     what keeps them apart (not a sparse crowd)."""
-    from heightnav.sim.world import _CLEAR
+    from heightnav.sim.placement import _CLEAR
 
     env = BatchedNavEnv(scenario, num_envs=64, autoreset=False)
     bound = 2 * env.cfg.humans.radius + _CLEAR

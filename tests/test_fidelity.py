@@ -10,6 +10,7 @@ import pytest
 from heightnav.config import load_scenario
 from heightnav.sim.dynamics import wheel_limited
 from heightnav.sim.env import BatchedNavEnv
+from heightnav.sim.world import build_world
 
 R_WHEEL, TRACK, WHEEL_MAX = 0.035, 0.23, 11.5
 UP, TURN_LEFT, TURN_RIGHT, KEEP = 7, 5, 3, 4  # action = 3 * (dv + 1) + (dw + 1)
@@ -209,7 +210,7 @@ def test_human_counts_are_dynamic_plus_static():
     env = _worlds("train", n)
     s = env.state
     h = s.pos.shape[1] - 1
-    assert h == 11 and env.cfg.max_humans == 11
+    assert h == 11 and env.world.max_humans == 11
     dynamic = s.compute[:, :h].sum(1)
     static = (s.active[:, :h] & ~s.compute[:, :h]).sum(1)
     assert env.fallbacks()["humans_dropped"].sum() == 0
@@ -332,7 +333,7 @@ def test_table_scenarios_share_the_faithful_world():
         assert cfg.humans.static_added and cfg.robot == base.robot
         assert cfg.reward == base.reward and cfg.goal_radius == 0.3
     assert base.robot.kinematics == "diff_drive" and base.reward.reverse_scale == 0.1
-    assert base.max_humans == 11 and load_scenario("more_crowded").max_humans == 16
+    assert build_world(base).max_humans == 11 and build_world("more_crowded").max_humans == 16
 
 
 def test_reverse_penalty_and_reverse_fraction():

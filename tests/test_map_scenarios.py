@@ -9,6 +9,7 @@ from heightnav.deploy.observer import DeployObserver
 from heightnav.maps.io import MAP_DIR, load_map, occupancy_to_rects, save_map
 from heightnav.sim.env import BatchedNavEnv
 from heightnav.sim.geometry import obstacle_distance
+from heightnav.sim.world import build_world
 
 
 def _inside(points, boxes, tol=1e-9):
@@ -22,7 +23,7 @@ def _inside(points, boxes, tol=1e-9):
 @pytest.mark.parametrize("name", ["hallway", "lounge", "atrium"])
 def test_map_scenario_places_everything_in_its_regions(name):
     cfg = load_scenario(name)
-    layout = cfg.map_layout()
+    layout = build_world(cfg).layout
     grid = load_map(MAP_DIR / f"{name}.yaml")
     assert cfg.world.arena_size == pytest.approx(max(grid.size))
     env = BatchedNavEnv(name, 64)
@@ -118,7 +119,7 @@ def test_a_user_map_next_to_its_scenario_file(tmp_path):
     path.write_text(yaml.safe_dump(data))
     cfg = load_scenario(path)
     assert cfg.world.arena_size == pytest.approx(5.0)
-    assert cfg.map_layout().offset == pytest.approx([12.5, -0.5])
+    assert build_world(cfg).layout.offset == pytest.approx([12.5, -0.5])
     # a saved copy (e.g. a run's scenario.yaml) stores the resolved path and reloads
     cfg.save(tmp_path / "elsewhere.yaml")
     again = load_scenario(tmp_path / "elsewhere.yaml")
@@ -158,7 +159,7 @@ def test_a_map_scenarios_arena_is_derived_once_and_never_silently_replaced():
     from heightnav.config import ScenarioConfig
 
     cfg = load_scenario("lounge")
-    assert cfg.world.arena_size == cfg.map_layout().arena_size
+    assert cfg.world.arena_size == build_world(cfg).layout.arena_size
     with pytest.raises(ConfigError, match="world.arena_size.*cannot be overridden"):
         load_scenario("lounge", ["world.arena_size=30"])
     data = cfg.to_dict()
@@ -184,7 +185,7 @@ def test_atrium_loads_and_every_region_is_reachable_from_every_other():
 
     cfg = load_scenario("atrium")
     assert cfg.robot_model == "jackal" and cfg.world.arena_size == 16.0
-    layout = cfg.map_layout()
+    layout = build_world(cfg).layout
     rects = layout.rects
     rng = np.random.default_rng(0)
     regions = [*layout.robot_start, *layout.robot_goal, *layout.human_regions]

@@ -14,6 +14,7 @@ from heightnav.rl.config import load_train_config
 from heightnav.rl.trainer import Trainer
 from heightnav.sim.env import BatchedNavEnv
 from heightnav.sim.mixture import MixedNavEnv
+from heightnav.sim.world import compile_world
 
 SHORT = {"world.max_steps": 40}  # episodes end (and autoreset) within the test
 
@@ -139,7 +140,7 @@ def test_mix_shares_are_checked():
     two = _mix_config(mix={"replay_zara1": 0.25, "zara1_fast": {
         "scenario": "replay_zara1", "share": 0.25,
         "overrides": ["humans.replay.playback_rate=1.5"]}})
-    assert [(w.name, share, w.humans.replay.playback_rate, w.max_humans)
+    assert [(w.name, share, w.humans.replay.playback_rate, compile_world(w).max_humans)
             for w, share in two.mix_worlds()] == [
         ("replay_zara1", 0.25, 1.0, 4), ("zara1_fast", 0.25, 1.5, 4)]
     assert two.mix_counts(8) == [("train", 4), ("replay_zara1", 2), ("zara1_fast", 2)]
@@ -157,7 +158,7 @@ def test_training_on_a_mix_logs_each_world_and_resumes(tmp_path):
     first.train(max_updates=2)
     assert load_scenario(out / "scenario_mix1.yaml").humans.replay.scenes == ["zara1"]
     second = Trainer(_mix_config(), out, resume=True, progress=False)
-    assert second.mix_scenarios["replay_zara1"].sensors.max_humans == 4
+    assert second.mix_worlds["replay_zara1"].cfg.sensors.max_humans == 4
     second.train()
     assert load_checkpoint(out)["counters"]["update"] == 4
     rows = list(csv.DictReader(open(out / "progress_mix.csv")))
@@ -176,4 +177,4 @@ def test_training_on_a_mix_logs_each_world_and_resumes(tmp_path):
             0.75 * s["train:success_rate"] + 0.25 * s["replay_zara1:success_rate"])
     (world, share), (mixed, mixed_share) = training_worlds(best)
     assert (world.name, share, mixed.name, mixed_share) == ("train", 0.75, "replay_zara1", 0.25)
-    assert mixed.max_humans == 4 and mixed.world.max_steps == 30
+    assert compile_world(mixed).max_humans == 4 and mixed.world.max_steps == 30

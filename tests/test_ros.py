@@ -16,11 +16,11 @@ rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 
-from heightnav.config import load_scenario  # noqa: E402
 from heightnav.core.checkpoint import shipped_checkpoint  # noqa: E402
 from heightnav.deploy.controller import ActionIntegrator  # noqa: E402
 from heightnav.deploy.harness import cmd_to_action, run_in_process  # noqa: E402
 from heightnav.deploy.ros_node import PolicyNode, set_yaw, yaw_of  # noqa: E402
+from heightnav.sim.world import build_world  # noqa: E402
 
 CKPT = shipped_checkpoint("height")
 needs_ckpt = pytest.mark.skipif(CKPT is None, reason="no shipped HEIGHT checkpoint")
@@ -31,14 +31,14 @@ def test_yaw_round_trip_and_command_to_action():
     for yaw in np.linspace(-3.1, 3.1, 13):
         set_yaw(q, yaw)
         assert yaw_of(q) == pytest.approx(yaw, abs=1e-12)
-    cfg = load_scenario("train")
-    integ = ActionIntegrator(cfg)
+    robot = build_world("train").robot
+    integ = ActionIntegrator(robot)
     rng = np.random.default_rng(0)
     for a in rng.integers(0, 9, 200):
         v, w = integ.v, integ.w
         nv, nw = integ.apply(int(a))
-        b = cmd_to_action(nv, nw, v, w, cfg)
-        again = ActionIntegrator(cfg)
+        b = cmd_to_action(nv, nw, v, w, robot)
+        again = ActionIntegrator(robot)
         again.v, again.w = v, w
         assert again.apply(b) == (nv, nw)  # the bridge recovers an equivalent action
 

@@ -6,8 +6,8 @@ import numpy as np
 
 from heightnav.policies import sensor_overrides
 from heightnav.sim.env import BatchedNavEnv
+from heightnav.sim.placement import build_static
 from heightnav.sim.state import SO_D0, SO_HEAD0, SO_THETA
-from heightnav.sim.world import build_static
 
 # the ideal robot: executed motion = the command, success at the robot radius; worlds
 # that check exact geometry use it (test_fidelity.py checks the TurtleBot wheels)

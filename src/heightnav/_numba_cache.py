@@ -2,7 +2,7 @@
 
 Numba validates a cached function against its *own* source file only. A kernel such as
 ``sim.env._step_kernel`` compiles the ORCA, dynamics and sensor code of other files into
-itself, so after an edit of ``sim/world.py`` alone (or an upgrade that leaves ``env.py``
+itself, so after an edit of ``sim/placement.py`` alone (or an upgrade that leaves ``env.py``
 unchanged) it would silently keep running the old world. Keying the cache folder by a
 hash of the modules kernels are compiled from makes any change of them a fresh cache
 (editing, say, ``cli.py`` keeps it).

@@ -93,7 +93,7 @@ class LoadedPolicy:
             if not self.inputs.keys:
                 self.inputs = None
             if hasattr(self.network, "fit_scenario"):
-                self.network.fit_scenario(engine.cfg)
+                self.network.fit_scenario(engine.world)
         return self
 
     # ------------------------------------------------------------ acting
@@ -193,15 +193,15 @@ def make_env(scenario: str | Path | ScenarioConfig = "train", num_envs: int | No
     import gymnasium
 
     from .gym import ENV_ID, CrowdNavVectorEnv
+    from .sim.world import build_world
 
     settings = dict(overrides or {})
     if policy is not None:
         settings.update(policy.sensor_overrides)
     if isinstance(scenario, ScenarioConfig):
-        cfg = scenario
-        if settings:
-            cfg = load_scenario(scenario, [f"{k}={v}" for k, v in settings.items()])
-        settings, scenario = {}, cfg
+        # compiled here, once, with the policy's sensors: the env takes the World
+        scenario = build_world(scenario, [f"{k}={v}" for k, v in settings.items()])
+        settings = {}
     if num_envs is None:
         env = gymnasium.make(ENV_ID, scenario=scenario, overrides=settings or None,
                              render_mode=render_mode)

@@ -408,60 +408,11 @@ class ScenarioConfig:
         return min(self.robot.start_goal_box, self.world.arena_size / 2 - self.robot.radius - 0.05)
 
     @property
-    def human_capacity(self) -> int:
-        """Most humans (dynamic + static) an episode can hold."""
-        h = self.humans
-        if h.replay.enabled:  # the most recorded people inside the arena at once
-            return self.replay_table().xy.shape[1]
-        return h.count_max + (h.static_max if h.static_added else 0)
-
-    @property
-    def max_humans(self) -> int:
-        """Padded size of the observed human set."""
-        return self.sensors.max_humans or self.human_capacity
-
-    @property
     def goal_radius(self) -> float:
         return self.reward.goal_radius or self.robot.radius
 
-    @property
-    def max_obstacle_circles(self) -> int:
-        if self.sensors.max_obstacle_circles:
-            return self.sensors.max_obstacle_circles
-        spacing = self.sensors.obstacle_circle_spacing
-        per_side = math.ceil(self.obstacles.size_max / spacing) + 1
-        fixed = sum(2 * (math.ceil(2 * r[2] / spacing) + math.ceil(2 * r[3] / spacing))
-                    for r in self.map_layout().rects)
-        return self.obstacles.count_max * 4 * per_side + fixed
-
-    @property
-    def max_obstacles(self) -> int:
-        """Rectangles an episode can hold: the map's plus the random ones."""
-        return len(self.map_layout().rects) + self.obstacles.count_max
-
-    def map_layout(self):
-        """The map's obstacles and regions in the simulator frame
-        (:func:`heightnav.maps.layout.scenario_layout`)."""
-        from .maps.layout import scenario_layout
-
-        return scenario_layout(self)
-
-    def replay_table(self):
-        """The recorded people of a replay scenario on the simulator's time base
-        (:func:`heightnav.crowds.table.replay_table`; ``NO_REPLAY`` without replay)."""
-        from .crowds.table import NO_REPLAY, replay_table
-
-        r = self.humans.replay
-        if not r.enabled:
-            return NO_REPLAY
-        return replay_table(r.scenes, r.files, self.world.time_step, r.playback_rate,
-                            self.world.arena_size, self.humans.radius)
-
     def validate(self) -> ScenarioConfig:
         _validate(self)
-        # what was checked: load_scenario copies a config unchanged since (an env's copy
-        # of the caller's) without checking it again
-        self._validated_as = self.to_dict()
         return self
 
     @classmethod
@@ -475,6 +426,36 @@ class ScenarioConfig:
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+
+# ---- sizes derived from the settings and what the world builds from them
+# (heightnav.sim.world.compile_world computes each once; validation uses them too)
+
+
+def human_capacity(cfg: ScenarioConfig, replay: Any) -> int:
+    """Most humans (dynamic + static) an episode can hold; ``replay``: the scenario's
+    replay table (``crowds.table.scenario_replay``)."""
+    h = cfg.humans
+    if h.replay.enabled:  # the most recorded people inside the arena at once
+        return int(replay.xy.shape[1])
+    return h.count_max + (h.static_max if h.static_added else 0)
+
+
+def max_obstacles(cfg: ScenarioConfig, layout: Any) -> int:
+    """Rectangles an episode can hold: the map's (``layout``) plus the random ones."""
+    return len(layout.rects) + cfg.obstacles.count_max
+
+
+def max_obstacle_circles(cfg: ScenarioConfig, layout: Any) -> int:
+    """Padded size of the obstacle-circle observation (``sensors.max_obstacle_circles``,
+    or enough for every rectangle's perimeter at the circle spacing)."""
+    if cfg.sensors.max_obstacle_circles:
+        return cfg.sensors.max_obstacle_circles
+    spacing = cfg.sensors.obstacle_circle_spacing
+    per_side = math.ceil(cfg.obstacles.size_max / spacing) + 1
+    fixed = sum(2 * (math.ceil(2 * r[2] / spacing) + math.ceil(2 * r[3] / spacing))
+                for r in layout.rects)
+    return cfg.obstacles.count_max * 4 * per_side + fixed
 
 
 # Robot presets (``robot_model``). Every value with its source in the authors' code
@@ -676,10 +657,6 @@ def load_scenario(
     base_dir: Path | None = None
     if isinstance(name_or_path, ScenarioConfig):
         data = name_or_path.to_dict()
-        if not overrides and getattr(name_or_path, "_validated_as", None) == data:
-            copy = _from_dict(ScenarioConfig, data, "")
-            copy._validated_as = copy.to_dict()
-            return copy
     else:  # a name or a path
         path = Path(name_or_path)
         if not path.suffix:
@@ -874,8 +851,11 @@ def _validate(cfg: ScenarioConfig) -> None:
     footprint = (max(o.size_min, o.size_mean - o.size_std) + o.min_gap / 2) ** 2
     _check(o.count_max * footprint <= w.arena_size**2, "obstacles.count_max", o.count_max,
            f"more obstacles than can be placed in a {w.arena_size} m arena")
+    from .crowds.table import scenario_replay
+
     body = (2 * h.radius) ** 2
-    _check(cfg.human_capacity * body < 0.25 * w.arena_size**2, "humans.count_max", h.count_max,
+    _check(human_capacity(cfg, scenario_replay(cfg)) * body < 0.25 * w.arena_size**2,
+           "humans.count_max", h.count_max,
            f"more humans than can be placed in a {w.arena_size} m arena")
 
 
@@ -890,6 +870,7 @@ def _validate_replay(cfg: ScenarioConfig) -> None:
     """A replay scenario: only recorded people, recordings that load and outlast an
     episode, a robot path that fits the arena."""
     from .crowds.io import CrowdError, shipped_scenes
+    from .crowds.table import scenario_replay
 
     h, r, w = cfg.humans, cfg.humans.replay, cfg.world
     for name in ("count_min", "count_max", "static_min", "static_max"):
@@ -925,7 +906,7 @@ def _validate_replay(cfg: ScenarioConfig) -> None:
            cfg.robot.goal_dist_max, f"start and goal would leave the {w.arena_size} m arena "
            f"(with humans.replay.path_offset={r.path_offset})")
     try:
-        table = cfg.replay_table()
+        table = scenario_replay(cfg)
     except CrowdError as err:
         raise ConfigError(f"humans.replay: {err}") from None
     episode = w.max_steps * w.time_step
@@ -969,7 +950,9 @@ def _validate_map(cfg: ScenarioConfig) -> None:
             _check(box[0] < box[2] and box[1] < box[3], name, box, "min >= max")
     _check(bool(m.robot_goal_regions) <= bool(m.robot_start_regions), "map.robot_goal_regions",
            m.robot_goal_regions, "goal regions need map.robot_start_regions too")
-    layout = cfg.map_layout()
+    from .maps.layout import scenario_layout
+
+    layout = scenario_layout(cfg)
     half = layout.arena_size / 2
     for key, boxes in (("robot_start_regions", layout.robot_start),
                        ("robot_goal_regions", layout.robot_goal),

@@ -24,8 +24,8 @@ ENV_ID = "heightnav/CrowdNav-v0"
 
 
 def _observation_space(env) -> spaces.Dict:
-    cfg = env.cfg
-    half = cfg.world.arena_size / 2
+    world = env.world
+    cfg, half = world.cfg, world.arena_half
     out = {}
     for key, (shape, dtype) in env.obs_shapes.items():
         if dtype == np.bool_:
@@ -35,8 +35,8 @@ def _observation_space(env) -> spaces.Dict:
                 spaces.Box(0, 1, shape=shape, dtype=np.int8)
             continue
         if key == "robot":
-            low = np.array([-half, -half, -half, -half, -np.pi, -cfg.robot.max_speed,
-                            -cfg.robot.max_rotation], np.float32)
+            low = np.array([-half, -half, -half, -half, -np.pi, -world.robot.max_speed,
+                            -world.robot.max_rotation], np.float32)
             high = -low
         elif key in ("point_cloud", "lidar"):
             low = np.zeros(shape, np.float32)
@@ -46,8 +46,8 @@ def _observation_space(env) -> spaces.Dict:
             high = np.ones(shape, np.float32)
         else:
             # relative positions and velocities: within two arena sides (noise included)
-            low = np.full(shape, -2 * cfg.world.arena_size, np.float32)
-            high = np.full(shape, 2 * cfg.world.arena_size, np.float32)
+            low = np.full(shape, -4 * half, np.float32)
+            high = np.full(shape, 4 * half, np.float32)
         out[key] = spaces.Box(low=low, high=high, shape=shape, dtype=np.float32)
     return spaces.Dict(out)
 
@@ -62,7 +62,7 @@ class CrowdNavEnv(gymnasium.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, scenario: str = "train", overrides: dict | list | None = None,
+    def __init__(self, scenario: Any = "train", overrides: dict | list | None = None,
                  render_mode: str | None = None, **kwargs: Any) -> None:
         from .sim.env import BatchedNavEnv
 
@@ -113,7 +113,7 @@ class CrowdNavVectorEnv(gymnasium.vector.VectorEnv):
     metadata = {"autoreset_mode": gymnasium.vector.AutoresetMode.SAME_STEP,
                 "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, scenario: str = "train",
+    def __init__(self, num_envs: int = 1, scenario: Any = "train",
                  overrides: dict | list | None = None, **kwargs: Any) -> None:
         from .sim.env import BatchedNavEnv
 

@@ -19,6 +19,7 @@ import json
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -146,14 +147,41 @@ def is_model_file(path: str | Path) -> bool:
     return Path(path).suffix == SUFFIX
 
 
+MANIFEST = SHIPPED_DIR / "manifest.yaml"
+"""The model store: name -> weights, SHA-256, network, training, card, run, commit, test
+success (written by ``dev/manifest.py``)."""
+
+
+@lru_cache(maxsize=1)
+def _manifest() -> dict[str, dict[str, Any]]:
+    import yaml
+
+    try:
+        data = yaml.safe_load(MANIFEST.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ModelFileError(f"{MANIFEST}: the model store's manifest cannot be read "
+                             f"({err}); reinstall heightnav") from None
+    if not isinstance(data, dict):
+        raise ModelFileError(f"{MANIFEST}: expected a mapping of model names")
+    return data
+
+
+def manifest() -> dict[str, dict[str, Any]]:
+    """The shipped models' manifest entries by name (a copy)."""
+    return {name: dict(e) for name, e in _manifest().items()}
+
+
 def shipped_model(name: str) -> Path | None:
-    """The model file shipped in the package under ``name`` (``height``), if any."""
+    """The weights of the shipped model ``name`` (``height``), if the manifest lists it."""
     if not name or "/" in name or "\\" in name or name.startswith("."):
         return None  # a path, not a name
-    path = SHIPPED_DIR / f"{name}{SUFFIX}"
+    e = _manifest().get(name)
+    if e is None:
+        return None
+    path = SHIPPED_DIR / e["weights"]
     return path if path.is_file() else None
 
 
 def shipped_names() -> list[str]:
     """Names of the trained models shipped in the package (``--policy NAME``)."""
-    return sorted(p.stem for p in SHIPPED_DIR.glob(f"*{SUFFIX}"))
+    return sorted(_manifest())

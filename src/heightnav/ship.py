@@ -24,6 +24,7 @@ import json
 import math
 import re
 import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -86,6 +87,12 @@ def ship_run(run_dir: str | Path, name: str, models_dir: str | Path = "models",
     card = model_card(name, ckpt, _last_row(run_dir / "progress.csv"), test, weights_path,
                       command or _train_command(cfg), title)
     (dest / "README.md").write_text(card)
+    from .modelfile import SHIPPED_DIR
+
+    if weights_path.resolve().parent == SHIPPED_DIR.resolve():
+        # the store lists what ships: a file it does not list is not a --policy name yet
+        print(f"{weights_path}: run `python dev/manifest.py` to add {name!r} to the model "
+              "store's manifest (--policy NAME reads it)", file=sys.stderr)
     return dest
 
 

@@ -13,6 +13,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..config import load_scenario, scenario_names
+    from ..sim.world import build_world
 
     if args.show:
         import yaml
@@ -22,11 +23,12 @@ def run(args: argparse.Namespace) -> int:
         print(yaml.safe_dump(load_scenario(args.show).to_dict(), sort_keys=False), end="")
         return 0
     for name in scenario_names():
-        cfg = load_scenario(name)
+        world = build_world(name)
+        cfg = world.cfg
         where = f"map {cfg.map.file}" if cfg.map.file else f"{cfg.world.arena_size:g} m arena"
         replay = cfg.humans.replay
         people = (f"recorded {', '.join([*replay.scenes, *replay.files])} (up to "
-                  f"{cfg.human_capacity})" if replay.enabled else
+                  f"{world.human_capacity})" if replay.enabled else
                   f"{cfg.humans.count_min}-{cfg.humans.count_max}")
         print(f"{name:18s} humans {people}  "
               f"obstacles {cfg.obstacles.count_min}-{cfg.obstacles.count_max}  {where}  "

@@ -23,7 +23,7 @@ from __future__ import annotations
 import heapq
 from functools import lru_cache
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -162,3 +162,13 @@ def replay_table(scenes: list[str], files: dict[str, float], dt: float, playback
         (str(Path(path)), float(fps)) for path, fps in files.items())
     return _build(sources, float(dt), float(playback_rate), float(arena_size),
                   float(human_radius))
+
+
+def scenario_replay(cfg: Any) -> ReplayTable:
+    """The table of a scenario's ``humans.replay`` on the simulator's time base
+    (``NO_REPLAY`` without replay); ``cfg``: a ``heightnav.config.ScenarioConfig``."""
+    r = cfg.humans.replay
+    if not r.enabled:
+        return NO_REPLAY
+    return replay_table(r.scenes, r.files, cfg.world.time_step, r.playback_rate,
+                        cfg.world.arena_size, cfg.humans.radius)

@@ -15,14 +15,15 @@ import numpy as np
 
 from ..sim.actions import N_ACTIONS, apply_action
 from ..sim.dynamics import wheel_limited
+from ..sim.world import RobotLimits, build_world
 from .observer import DeployObserver
 
 
 class ActionIntegrator:
     """The simulator's action semantics on the robot: v, w accumulate dv, dw, clipped."""
 
-    def __init__(self, cfg) -> None:
-        r = cfg.robot
+    def __init__(self, robot: RobotLimits) -> None:
+        r = robot
         self.dv, self.dw, self.v_max, self.w_max = (r.delta_speed, r.delta_rotation,
                                                     r.max_speed, r.max_rotation)
         self.v = self.w = 0.0
@@ -162,19 +163,21 @@ class Controller:
                              f"deploy controller cannot build (it builds "
                              f"{', '.join(DEPLOY_INPUTS)}): deploy a HEIGHT-family or HomoGAT "
                              "policy")
-        self.act, self.state0, self.scenario = runtime.act, runtime.initial_state, \
-            runtime.scenario
+        self.act, self.state0 = runtime.act, runtime.initial_state
+        self.world = build_world(runtime.scenario)
+        """The policy's scenario compiled once (its sensors, robot limits)."""
+        self.scenario = self.world.cfg
         r = self.scenario.robot
         # the simulator's wheel model (sim.dynamics.wheel_limited): what the robot executes
         self.wheels = ((r.wheel_radius, r.track_width, r.wheel_speed_max)
                        if r.kinematics == "diff_drive" else None)
-        self.observer = DeployObserver(self.scenario, rects, arena_half=arena_half,
+        self.observer = DeployObserver(self.world, rects, arena_half=arena_half,
                                        velocities=velocities)
-        self.subgoals = (SubgoalProvider(rects, self.scenario.robot.radius,
+        self.subgoals = (SubgoalProvider(rects, self.world.robot.radius,
                                          runtime.subgoal_lookahead, arena_half)
                          if "subgoal" in runtime.obs_keys else None)
-        self.integrator = ActionIntegrator(self.scenario)
-        self.goal_radius = self.scenario.goal_radius
+        self.integrator = ActionIntegrator(self.world.robot)
+        self.goal_radius = self.world.robot.goal_radius
         self.reset()
 
     def reset(self) -> None:

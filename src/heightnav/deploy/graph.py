@@ -87,8 +87,9 @@ def _example_inputs(net: Any, scenario: Any, batch: int = 2) -> tuple:
 
     from ..policies.astar import PLANNER_SHAPES
     from ..sim.env import observation_shapes
+    from ..sim.world import build_world
 
-    shapes = {**observation_shapes(scenario), **PLANNER_SHAPES}
+    shapes = {**observation_shapes(build_world(scenario)), **PLANNER_SHAPES}
     args = []
     for key in net.obs_keys:
         shape, dtype = shapes[key]

@@ -18,13 +18,14 @@ def world_of(env: Any, b: int = 0) -> dict[str, Any]:
     """The static map of env b as JSON-able data (rectangles + arena), for the node."""
     s = env.state
     return {"rects": s.rects[b, :s.n_rects[b]].tolist(),
-            "arena_half": env.cfg.world.arena_size / 2}
+            "arena_half": env.world.arena_half}
 
 
-def cmd_to_action(v_cmd: float, w_cmd: float, v: float, w: float, cfg) -> int:
+def cmd_to_action(v_cmd: float, w_cmd: float, v: float, w: float, robot: Any) -> int:
     """The action whose result (the simulator's clipped accumulation from (v, w)) is
-    closest to the commanded (v_cmd, w_cmd): exact for commands the policy produced."""
-    return nearest_action(v_cmd, w_cmd, v, w, cfg.robot)
+    closest to the commanded (v_cmd, w_cmd), for ``robot`` (a world's ``RobotLimits``):
+    exact for commands the policy produced."""
+    return nearest_action(v_cmd, w_cmd, v, w, robot)
 
 
 def run_in_process(policy: str, scenario: Any, seed: int) -> dict[str, Any]:
@@ -45,7 +46,7 @@ def run_in_process(policy: str, scenario: Any, seed: int) -> dict[str, Any]:
         sec = int(t)  # the stamp as a ROS message carries it (ns resolution)
         v, w = ctrl.step(pose, goal, people, sec + round((t - sec) * 1e9) * 1e-9)
         _, _, term, trunc, info = env.step(np.array([cmd_to_action(v, w, s.v[0], s.w[0],
-                                                                   cfg)]))
+                                                                   env.world.robot)]))
         t += cfg.world.time_step
         if term[0] or trunc[0]:
             return info["episodes"][0]

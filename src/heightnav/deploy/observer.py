@@ -18,11 +18,12 @@ import math
 
 import numpy as np
 
-from ..config import MapConfig, ScenarioConfig
+from ..config import MapConfig, ReplayConfig, ScenarioConfig
 from ..sim.geometry import ray_table
+from ..sim.placement import build_static
 from ..sim.sensors import observe
-from ..sim.state import allocate_state, make_params
-from ..sim.world import build_static
+from ..sim.state import allocate_state
+from ..sim.world import World, build_world, compile_world
 
 
 class HumanTracker:
@@ -62,7 +63,8 @@ class HumanTracker:
 
 
 class DeployObserver:
-    def __init__(self, scenario: ScenarioConfig, rects: np.ndarray, max_humans: int | None = None,
+    def __init__(self, scenario: ScenarioConfig | World, rects: np.ndarray,
+                 max_humans: int | None = None,
                  arena_half: float | None = None, velocities: str = "finite_difference") -> None:
         """
         Args:
@@ -76,13 +78,15 @@ class DeployObserver:
         if velocities not in ("finite_difference", "given", "zero"):
             raise ValueError(f"velocities={velocities!r}: finite_difference, given or zero")
         rects = np.asarray(rects, np.float64).reshape(-1, 5)
-        m = int(max_humans or scenario.max_humans)
+        world = build_world(scenario)
+        scenario = world.cfg
+        m = int(max_humans or world.max_humans)
         half = float(arena_half) if arena_half is not None else 1e4
         cfg = dataclasses.replace(
             scenario,
             world=dataclasses.replace(scenario.world, arena_size=2 * half),
             humans=dataclasses.replace(scenario.humans, count_min=0, count_max=m, static_min=0,
-                                       static_max=0),
+                                       static_max=0, replay=ReplayConfig()),
             obstacles=dataclasses.replace(scenario.obstacles, count_min=0,
                                           count_max=max(1, len(rects))),
             sensors=dataclasses.replace(scenario.sensors, occlusion=False, max_humans=m,
@@ -94,8 +98,11 @@ class DeployObserver:
         self.cfg = cfg
         self.max_humans = m
         self.velocities = velocities
-        self.params = make_params(cfg)
-        self.state = allocate_state(cfg, 1)
+        # the sensors' own world (no map file, a far arena, the tracked people): built
+        # here from a config derived from a validated one, so not validated again
+        self.world = compile_world(cfg)
+        self.params = self.world.params
+        self.state = allocate_state(self.world, 1)
         s = self.state
         s.rects[0, :len(rects)] = rects
         s.n_rects[0] = len(rects)

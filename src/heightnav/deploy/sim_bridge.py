@@ -91,14 +91,14 @@ class SimBridge(Node):
     def on_cmd(self, msg: Twist) -> None:
         if self.record is not None:
             return
-        s, cfg = self.env.state, self.env.cfg
+        s = self.env.state
         if msg.linear.x == 0.0 and msg.angular.z == 0.0 and self.env.state.step[0] == 0 \
                 and s.v[0] == 0.0 and s.w[0] == 0.0 and not self.started:
             return  # the watchdog's stand-still before the policy's first command
         self.started = True
-        action = cmd_to_action(msg.linear.x, msg.angular.z, s.v[0], s.w[0], cfg)
+        action = cmd_to_action(msg.linear.x, msg.angular.z, s.v[0], s.w[0], self.env.world.robot)
         _, _, term, trunc, info = self.env.step(np.array([action]))
-        self.sim_time += cfg.world.time_step
+        self.sim_time += self.env.cfg.world.time_step
         if term[0] or trunc[0]:
             self.record = info["episodes"][0]
             if self.result_path:

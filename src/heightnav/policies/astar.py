@@ -243,14 +243,15 @@ class AStarPurePursuit:
 
     def __init__(self, env: Any, lookahead: float = 0.8, resolution: float = 0.1,
                  clearance_weight: float = 2.0, turn_time: float = 0.5) -> None:
-        cfg = env.cfg
+        world = env.world
+        robot = world.robot
         self.env = env
-        self.grid = GridPlanner(cfg.world.arena_size / 2, cfg.robot.radius, resolution,
+        self.grid = GridPlanner(world.arena_half, robot.radius, resolution,
                                 clearance_weight=clearance_weight)
         self.lookahead = float(lookahead)
         self.turn_time = float(turn_time)
-        self.v_max, self.w_max = cfg.robot.max_speed, cfg.robot.max_rotation
-        self.dv, self.dw = cfg.robot.delta_speed, cfg.robot.delta_rotation
+        self.v_max, self.w_max = robot.max_speed, robot.max_rotation
+        self.dv, self.dw = robot.delta_speed, robot.delta_rotation
         self._paths: dict[int, tuple[tuple, np.ndarray]] = {}
 
     def bind(self, env: Any) -> None:

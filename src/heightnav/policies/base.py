@@ -25,8 +25,9 @@ import torch
 from torch import Tensor, nn
 from torch.distributions import Categorical
 
-from ..config import ScenarioConfig, load_scenario
+from ..config import ScenarioConfig
 from ..sim.actions import N_ACTIONS
+from ..sim.world import World, build_world
 from .gru import gru_step, masked_gru_sequence
 
 
@@ -186,11 +187,12 @@ class RecurrentActorCritic(nn.Module):
     obs_keys: tuple[str, ...] = ()
     sensor_overrides: dict[str, Any] = {}
 
-    def __init__(self, scenario: str | ScenarioConfig = "train", hidden_size: int = 128,
+    def __init__(self, scenario: str | ScenarioConfig | World = "train", hidden_size: int = 128,
                  head_sizes: tuple[int, ...] = (256, 256)) -> None:
         super().__init__()
-        cfg = load_scenario(scenario) if not isinstance(scenario, ScenarioConfig) else scenario
-        self.cfg = cfg
+        self.world = build_world(scenario)
+        """The scenario the network is sized for (rays, padded slots)."""
+        self.cfg = self.world.cfg
         self.hidden_size = int(hidden_size)
         self.head_sizes = tuple(int(h) for h in head_sizes)
         self.last_attention: dict[str, Tensor] = {}

@@ -27,6 +27,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from ..config import ScenarioConfig
+from ..sim.world import World, build_world
 from .base import (
     MaskedMultiHeadAttention,
     PolicyOutput,
@@ -205,14 +206,15 @@ class DSRNN(RecurrentActorCritic):
         self.edges_embed = mlp([2 * edge_rnn_size, node_embed_size])
         self.node_gru = MaskedGRU(2 * node_embed_size, node_rnn_size)
         self._build_heads(node_rnn_size)
-        self.fit_scenario(self.cfg)  # the slot counts and the state width
+        self.fit_scenario(self.world)  # the slot counts and the state width
 
-    def fit_scenario(self, scenario: ScenarioConfig) -> None:
+    def fit_scenario(self, scenario: ScenarioConfig | World) -> None:
         """Size the per-slot states for the scenario driven (the weights do not depend on
         the slot count: one shared edge GRU), as the authors' network sizes them from the
         test env; call before ``initial_state``."""
-        self.num_humans = scenario.max_humans
-        self.num_obstacles = scenario.max_obstacles
+        world = build_world(scenario)
+        self.num_humans = world.max_humans
+        self.num_obstacles = world.max_obstacles
         self.num_spatial = self.num_humans + self.num_obstacles
         self.hidden_size = self.node_rnn_size + self.edge_rnn_size * (1 + self.num_spatial)
 

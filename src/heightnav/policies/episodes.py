@@ -29,7 +29,7 @@ def bind_to_env(policy: Any, env: Any) -> Any:
 
     if is_network(policy):
         if hasattr(policy, "fit_scenario"):
-            policy.fit_scenario(env.cfg)
+            policy.fit_scenario(env.world)
         return PlannerObservations.for_policy(env, policy)
     if hasattr(policy, "bind"):
         policy.bind(env)
@@ -68,7 +68,7 @@ def run_episodes(
     if shortest_paths:
         from .astar import GridPlanner
 
-        grid = GridPlanner(env.cfg.world.arena_size / 2, env.cfg.robot.radius)
+        grid = GridPlanner(env.world.arena_half, env.world.robot.radius)
 
         def on_start(b: int, seed: int) -> None:
             # geodesic start-goal length on the static map, for SPL

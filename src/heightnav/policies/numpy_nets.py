@@ -20,6 +20,7 @@ import numpy as np
 
 from ..config import ScenarioConfig
 from ..sim.actions import N_ACTIONS
+from ..sim.world import World, build_world
 from .catalog import HEIGHT_SWITCHES, PADDING_VALUE
 from .numpy_height import EXPORT_FORMAT, NumpyHeightPolicy
 from .runtime import PolicyStep
@@ -319,8 +320,9 @@ class NumpyDSRNN(NumpyNetwork):
         self.edge_size = self.spatial_h[0].shape[0]
         self.fit_scenario(cfg)
 
-    def fit_scenario(self, scenario: ScenarioConfig) -> None:
-        self.num_humans, self.num_obstacles = scenario.max_humans, scenario.max_obstacles
+    def fit_scenario(self, scenario: ScenarioConfig | World) -> None:
+        world = build_world(scenario)
+        self.num_humans, self.num_obstacles = world.max_humans, world.max_obstacles
         self.num_spatial = self.num_humans + self.num_obstacles
         self.hidden_size = self.node_size + self.edge_size * (1 + self.num_spatial)
 

@@ -55,17 +55,18 @@ class _Planner:
     sensor_overrides: dict[str, Any] = {}
 
     def __init__(self, env: Any) -> None:
-        cfg = env.cfg
+        world = env.world
+        cfg, robot = world.cfg, world.robot
         self.env = env
         self.cfg = cfg
-        self.robot_radius = cfg.robot.radius
+        self.robot_radius = robot.radius
         self.human_radius = cfg.humans.radius
-        self.v_max = cfg.robot.max_speed
-        self.w_max = cfg.robot.max_rotation
-        self.dv = cfg.robot.delta_speed
-        self.dw = cfg.robot.delta_rotation
+        self.v_max = robot.max_speed
+        self.w_max = robot.max_rotation
+        self.dv = robot.delta_speed
+        self.dw = robot.delta_rotation
         self.dt = cfg.world.time_step
-        self.half = cfg.world.arena_size / 2
+        self.half = world.arena_half
 
     def bind(self, env: Any) -> None:
         """Drive ``env`` from now on (the map-based planners read its obstacles)."""

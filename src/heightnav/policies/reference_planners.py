@@ -165,20 +165,20 @@ class DWAReference:
 
     def bind(self, env: Any) -> None:
         self.env = env
-        cfg = env.cfg
-        r = cfg.robot
-        self.limits = (cfg.world.arena_size / 2, r.radius, cfg.humans.radius, -r.max_speed,
+        world = env.world
+        cfg, r = world.cfg, world.robot
+        self.limits = (world.arena_half, r.radius, cfg.humans.radius, -r.max_speed,
                        r.max_speed, r.max_rotation, r.delta_speed, r.delta_rotation,
                        cfg.world.time_step)
         if cfg.obstacles.rotate:
             raise ValueError("dwa_reference samples axis-aligned obstacles only, as the "
                              "reference does: use dwa with obstacles.rotate")
         s = env.state
-        fixed = cfg.map_layout().rects
+        fixed = world.layout.rects
         longest = max([cfg.obstacles.size_max, *(2 * fixed[:, 2:4]).ravel().tolist()])
         per_rect = 4 * (math.ceil(longest / r.radius) + 2)
         per_human = int(2 * math.pi / math.acos(1 - r.radius**2 / (2 * cfg.humans.radius**2)))
-        walls = 4 * (math.ceil(cfg.world.arena_size / r.radius) + 2)
+        walls = 4 * (math.ceil(2 * world.arena_half / r.radius) + 2)
         self._points = np.zeros((s.rects.shape[1] * per_rect + s.pos.shape[1] * (per_human + 2)
                                  + walls, 2))
 
@@ -241,9 +241,9 @@ class ORCAReference:
         pref = vel.copy()
         pref[:, 0] = np.where(dist > 1.0, to_goal / np.maximum(dist, 1e-12), to_goal)
         radius = np.full((b, agents), cfg.humans.radius + self.extra_radius)
-        radius[:, 0] = cfg.robot.radius + self.extra_radius
+        radius[:, 0] = env.world.robot.radius + self.extra_radius
         speed = np.full((b, agents), self.human_max_speed)
-        speed[:, 0] = cfg.robot.max_speed
+        speed[:, 0] = env.world.robot.max_speed
         active = np.concatenate([np.ones((b, 1), np.bool_), s.active[:, :h]], axis=1)
         compute = np.zeros((b, agents), np.bool_)
         compute[:, 0] = True

@@ -18,13 +18,13 @@ class GoalSeeker:
     """Chooses, per env, the action whose next (v, w) is closest to a desired (v, w)."""
 
     def __init__(self, env, lookahead: float = 1.0, gain: float = 1.5) -> None:
-        cfg = env.cfg
-        self.radius = cfg.robot.radius
-        self.human_radius = cfg.humans.radius
-        self.v_max = cfg.robot.max_speed
-        self.w_max = cfg.robot.max_rotation
-        self.dv = cfg.robot.delta_speed
-        self.dw = cfg.robot.delta_rotation
+        robot = env.world.robot
+        self.radius = robot.radius
+        self.human_radius = env.world.cfg.humans.radius
+        self.v_max = robot.max_speed
+        self.w_max = robot.max_rotation
+        self.dv = robot.delta_speed
+        self.dw = robot.delta_rotation
         self.lookahead = lookahead
         self.gain = gain
 
@@ -67,7 +67,7 @@ class StandStill:
     collisions no robot policy can be blamed for (the unavoidable-collision baseline)."""
 
     def __init__(self, env) -> None:
-        r = env.cfg.robot
+        r = env.world.robot
         self.limits = (r.delta_speed, r.delta_rotation, r.max_speed, r.max_rotation)
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..config import ScenarioConfig, load_scenario
+from ..config import ScenarioConfig
 from ..extras import RUNTIMES, has_torch, require_torch
 
 UNTRAINED = "untrained:"
@@ -43,6 +43,7 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     (:data:`RUNTIMES`)."""
     from ..modelfile import shipped_model, shipped_names
     from ..sim.env import BatchedNavEnv
+    from ..sim.world import build_world
     from . import NETWORKS, PLANNERS, make, sensor_overrides
 
     if runtime not in RUNTIMES:
@@ -76,13 +77,14 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     if isinstance(overrides, dict):
         overrides = [f"{k}={v}" for k, v in overrides.items()]
     extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
-    cfg = load_scenario(scenario, [*(overrides or []), *extra])
-    env = BatchedNavEnv(cfg, num_envs=num_envs, autoreset=autoreset)
+    world = build_world(scenario, [*(overrides or []), *extra])
+    cfg = world.cfg
+    env = BatchedNavEnv(world, num_envs=num_envs, autoreset=autoreset)
     if trained is not None:
         policy = trained.network
         label = spec if shipped is not None else f"{name}:{spec}"
     elif untrained:
-        policy, label = make(name, scenario=cfg).eval(), f"{name} (untrained)"
+        policy, label = make(name, scenario=world).eval(), f"{name} (untrained)"
     else:
         policy, label = make(name, env), name
     return ResolvedPolicy(policy, env, name, label, cfg)

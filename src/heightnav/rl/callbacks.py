@@ -112,7 +112,7 @@ class ProgressCSV(Callback):
         self.main = open_csv(trainer.out / "progress.csv", CSV_FIELDS, trainer.update)
         self.files = [self.main[0]]
         self.mix = None
-        if trainer.mix_scenarios:
+        if trainer.mix_worlds:
             self.mix = open_csv(trainer.out / "progress_mix.csv", MIX_FIELDS, trainer.update)
             self.files.append(self.mix[0])
 

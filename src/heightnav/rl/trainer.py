@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ..config import ScenarioConfig, load_scenario
+from ..config import ScenarioConfig
 from ..core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ..core.metrics import summarize
 from ..policies import make, sensor_overrides
@@ -34,6 +34,7 @@ from ..seeds import TRAIN_SEED_STRIDE, VALIDATION_SEED_BASE, WORKER_SEED_STRIDE
 from ..sim.env import BatchedNavEnv
 from ..sim.mixture import MixedNavEnv
 from ..sim.state import REWARD_TERMS
+from ..sim.world import World, build_world, compile_world
 from . import hardware, precision
 from .callbacks import MIX_FIELDS, Callback, default_callbacks
 from .config import TrainConfig, load_train_config
@@ -96,7 +97,7 @@ class Trainer:
         # the resolved count is part of the run (its config.yaml and checkpoints)
         cfg = dataclasses.replace(cfg, workers=world)
         self.cfg = cfg
-        self.rank, self.world = rank, world
+        self.rank, self.workers = rank, world
         self.callbacks = default_callbacks() if callbacks is None else list(callbacks)
         self.launched = False
         """True when torchrun started every rank (set with ``group`` by ``train``)."""
@@ -109,12 +110,14 @@ class Trainer:
             torch.set_num_threads(threads)
         # the sensors the network reads, in every world it trains in
         policy_sensors = [f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()]
-        self.scenario: ScenarioConfig = load_scenario(
-            cfg.scenario, [*cfg.scenario_overrides, *policy_sensors])
-        self.mix_scenarios: dict[str, ScenarioConfig] = {
-            world.name: world for world, _ in cfg.mix_worlds(policy_sensors)}
+        self.world: World = build_world(cfg.scenario, [*cfg.scenario_overrides,
+                                                        *policy_sensors])
+        """The training scenario, compiled once; its envs, network and evaluation share it."""
+        self.scenario: ScenarioConfig = self.world.cfg
+        self.mix_worlds: dict[str, World] = {
+            mixed.name: compile_world(mixed) for mixed, _ in cfg.mix_worlds(policy_sensors)}
         torch.manual_seed(cfg.seed)  # the same initial weights on every worker
-        net: RecurrentActorCritic = make(cfg.policy, scenario=self.scenario,
+        net: RecurrentActorCritic = make(cfg.policy, scenario=self.world,
                                          **cfg.policy_kwargs).to(self.device)
         # worker 0 keeps the single-process run's seeds (one worker trains as before)
         generator = torch.Generator(self.device).manual_seed(cfg.seed + 1000 * rank)
@@ -171,8 +174,8 @@ class Trainer:
         parts = cfg.mix_counts(self.local_envs)
         if len(parts) == 1:
             return PlannerObservations.for_policy(
-                BatchedNavEnv(self.scenario, self.local_envs, autoreset=True), self.net)
-        worlds = [self.scenario, *self.mix_scenarios.values()]
+                BatchedNavEnv(self.world, self.local_envs, autoreset=True), self.net)
+        worlds = [self.world, *self.mix_worlds.values()]
         return MixedNavEnv([
             PlannerObservations.for_policy(BatchedNavEnv(sc, n, autoreset=True), self.net)
             for sc, (_, n) in zip(worlds, parts, strict=True)])
@@ -250,7 +253,7 @@ class Trainer:
         except BaseException as err:
             # one process alone may save (its own run); a group whose collectives broke
             # cannot agree on a state: its last periodic checkpoint stands
-            healthy = healthy and self.world == 1
+            healthy = healthy and self.workers == 1
             # a broken collective: a helper died (give its exit a moment to show)
             failed = helpers.failed(wait_s=0.0 if isinstance(err, KeyboardInterrupt)
                                     else 5.0) if helpers is not None else []
@@ -288,8 +291,8 @@ class Trainer:
             stray.unlink()
         self.cfg.save(self.out / "config.yaml")
         self.scenario.save(self.out / "scenario.yaml")
-        for k, sc in enumerate(self.mix_scenarios.values()):
-            sc.save(self.out / f"scenario_mix{k + 1}.yaml")  # the mix's worlds as run
+        for k, mixed in enumerate(self.mix_worlds.values()):
+            mixed.cfg.save(self.out / f"scenario_mix{k + 1}.yaml")  # the mix's worlds as run
         return lock
 
     def _start_helpers(self, max_updates: int | None) -> Helpers | None:
@@ -298,7 +301,7 @@ class Trainer:
         same whether this is a fresh run, a resumed one or a later ``train`` call. Spawned
         helpers are returned (started inside the loop's ``try``); torchrun's ranks wait
         for a broadcast."""
-        if self.world == 1:
+        if self.workers == 1:
             return None
         start_args = {"cfg": self.cfg.to_dict(), "out": str(self.out), "bf16": self.bf16,
                       "max_updates": max_updates, "state": self._checkpoint_data()}
@@ -308,14 +311,14 @@ class Trainer:
             broadcast_start(self.group, start_args)
             self.start_sent = True
             return None
-        return Helpers(self.world, start_args)
+        return Helpers(self.workers, start_args)
 
     @torch.no_grad()
     def evaluate(self, episodes: int | None = None) -> dict[str, Any]:
         """Greedy episodes on validation seeds (never used for training)."""
         n = self.cfg.eval_episodes if episodes is None else episodes
         seeds = VALIDATION_SEED_BASE + np.arange(n)
-        records = run_episodes(self.net, self.scenario, seeds, num_envs=min(64, n),
+        records = run_episodes(self.net, self.world, seeds, num_envs=min(64, n),
                                deterministic=True, shortest_paths=False)
         self.net.train()
         out = summarize(records)
@@ -425,7 +428,7 @@ class Trainer:
         """Once per update, one gather: every worker's finished episodes (to rank 0's
         statistics), rank 0's stop flag (all stop after the same update) and the
         rollout's moments (:meth:`PPO.merge_rollout_moments`)."""
-        if self.world > 1:
+        if self.workers > 1:
             shared = self.group.gather((finished, self._signal_received,
                                         *self.ppo.rollout_moments()))
         else:
@@ -468,7 +471,7 @@ class Trainer:
     def mix_rows(self) -> list[dict[str, Any]]:
         """Per world of a mix: the rates of its episodes in the recent window."""
         rows = []
-        for name in [self.scenario.name, *self.mix_scenarios]:
+        for name in [self.scenario.name, *self.mix_worlds]:
             eps = [r for r in self.recent if r.get("scenario") == name]
             stats = summarize(eps) if eps else {}
             rows.append({"update": self.update, "timesteps": self.global_step,
@@ -483,7 +486,7 @@ class Trainer:
         do). In a data-parallel run the request travels with the update's gather, so all
         ranks stop after the same update; alone, the run stops after this one."""
         self._signal_received = signum
-        if self.world == 1:
+        if self.workers == 1:
             self._stop_signal = signum
 
     def _install_signal_handlers(self):

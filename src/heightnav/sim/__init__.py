@@ -1,1 +1,2 @@
-"""The batched simulator. ``BatchedNavEnv`` is the engine; ``gym`` holds the adapters."""
+"""The batched simulator. ``BatchedNavEnv`` is the engine and ``World`` the compiled
+scenario it takes; ``heightnav.gym`` holds the Gymnasium adapters."""

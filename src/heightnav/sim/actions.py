@@ -52,7 +52,7 @@ def nearest_actions(v_des, w_des, v, w, delta_speed, delta_rotation, max_speed,
 
 def nearest_action(v_des: float, w_des: float, v: float, w: float, robot,
                    tie_tolerance: float = 0.0) -> int:
-    """:func:`nearest_actions` for one robot (``robot``: a ``RobotConfig``); by default
+    """:func:`nearest_actions` for one robot (``robot``: a world's ``RobotLimits``); by default
     exact: a command some action produces is recovered as that action."""
     return int(nearest_actions(np.array([v_des], float), np.array([w_des], float),
                                np.array([v], float), np.array([w], float), robot.delta_speed,

@@ -26,6 +26,7 @@ from .actions import apply_action
 from .geometry import obstacle_distance, wall_distance
 from .jit import leaf
 from .orca import orca_batch
+from .placement import random_human_goal, record_pose
 from .replay import replay_people
 from .rng import normal
 from .sensors import within_detection
@@ -51,7 +52,6 @@ from .state import (
     SUCCESS,
     TIMEOUT,
 )
-from .world import random_human_goal, record_pose
 
 # reward_terms columns (state.REWARD_TERMS)
 R_GOAL, R_COLLISION, R_DISCOMFORT, R_PROGRESS, R_SPIN, R_TIME, R_REVERSE = range(7)

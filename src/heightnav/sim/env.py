@@ -23,12 +23,13 @@ import numpy as np
 from numba import njit
 
 from .._numba_cache import compile_notice
-from ..config import ScenarioConfig, load_scenario
+from ..config import ScenarioConfig
 from ..maps.layout import MapLayout
 from ..seeds import SEED_LIMIT
 from .actions import N_ACTIONS
 from .dynamics import step_dynamics
 from .geometry import ray_table
+from .placement import reset_envs
 from .replay import ReplayArrays, replay_arrays
 from .rng import seed_state
 from .sensors import observe
@@ -48,9 +49,8 @@ from .state import (
     Params,
     State,
     allocate_state,
-    make_params,
 )
-from .world import reset_envs
+from .world import World, build_world
 
 STEP_OK, STEP_BAD_ACTION, STEP_ENDED = range(3)
 
@@ -105,10 +105,10 @@ def social_metrics(acc: np.ndarray, steps: int, path_length: float) -> dict[str,
     }
 
 
-def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], Any]]:
-    """Observation key -> (per-env shape, dtype) for a scenario."""
-    s = cfg.sensors
-    m = cfg.max_humans
+def observation_shapes(world: World) -> dict[str, tuple[tuple[int, ...], Any]]:
+    """Observation key -> (per-env shape, dtype) of a world's observations."""
+    s = world.cfg.sensors
+    m = world.max_humans
     shapes: dict[str, tuple[tuple[int, ...], Any]] = {
         "robot": ((7,), np.float32),
         "point_cloud": ((s.num_rays,), np.float32),
@@ -118,16 +118,16 @@ def observation_shapes(cfg: ScenarioConfig) -> dict[str, tuple[tuple[int, ...], 
     if s.lidar_with_humans:
         shapes["lidar"] = ((s.num_rays,), np.float32)
     if s.obstacle_circles:
-        c = cfg.max_obstacle_circles
+        c = world.max_obstacle_circles
         shapes["obstacle_circles"] = ((c, 2), np.float32)
         shapes["obstacle_circle_mask"] = ((c,), np.bool_)
     if s.obstacle_edges:
-        v = 4 * cfg.max_obstacles + 4
+        v = 4 * world.max_obstacles + 4
         shapes["obstacle_edges"] = ((v, 4), np.float32)
         shapes["obstacle_edge_mask"] = ((v,), np.bool_)
     if s.obstacle_vertices:
-        shapes["obstacle_vertices"] = ((cfg.max_obstacles, 8), np.float32)
-        shapes["obstacle_vertex_mask"] = ((cfg.max_obstacles,), np.bool_)
+        shapes["obstacle_vertices"] = ((world.max_obstacles, 8), np.float32)
+        shapes["obstacle_vertex_mask"] = ((world.max_obstacles,), np.bool_)
     if s.occupancy_grid:
         shapes["human_grid"] = ((s.grid_size, s.grid_size), np.float32)
     return shapes
@@ -153,28 +153,34 @@ def reset_arrays(num_envs: int, mask: Any, seeds: Any) -> tuple[np.ndarray, np.n
 
 
 class BatchedNavEnv:
-    """``num_envs`` environments of one scenario in structure-of-arrays form."""
+    """``num_envs`` environments of one scenario in structure-of-arrays form.
+
+    ``scenario``: a :class:`~heightnav.sim.world.World` (shared, not rebuilt), or a
+    scenario name, YAML path or config that :func:`~heightnav.sim.world.build_world`
+    compiles (with ``overrides``)."""
 
     def __init__(
         self,
-        scenario: str | ScenarioConfig = "train",
+        scenario: str | ScenarioConfig | World = "train",
         num_envs: int = 1,
         overrides: dict[str, Any] | list[str] | None = None,
         autoreset: bool = True,
     ) -> None:
         if int(num_envs) < 1:
             raise ValueError(f"num_envs={num_envs!r}: must be >= 1")
-        self.cfg = load_scenario(scenario, overrides)
+        self.world = build_world(scenario, overrides)
+        """The compiled scenario every consumer of this env reads."""
+        self.cfg = self.world.cfg
         self.num_envs = int(num_envs)
         self.autoreset = autoreset
-        self.params = make_params(self.cfg)
-        self.layout = self.cfg.map_layout()
+        self.params = self.world.params
+        self.layout = self.world.layout
         """The map's obstacles and regions (empty arrays for the random arena)."""
-        self.state: State = allocate_state(self.cfg, self.num_envs)
+        self.state: State = allocate_state(self.world, self.num_envs)
         self.num_actions = N_ACTIONS
-        self.max_humans = self.cfg.human_capacity
+        self.max_humans = self.world.human_capacity
         """Human slots of the simulator (the most humans an episode can hold)."""
-        self.obs_shapes = observation_shapes(self.cfg)
+        self.obs_shapes = observation_shapes(self.world)
         b = self.num_envs
         self._obs = {k: np.zeros((b, *shape), dtype) for k, (shape, dtype) in
                      self.obs_shapes.items()}
@@ -198,7 +204,7 @@ class BatchedNavEnv:
         self._state_fields = tuple(self.state)
         self._params_fields = tuple(self.params)
         self._layout_fields = tuple(self.layout)
-        self.replay = self.cfg.replay_table()
+        self.replay = self.world.replay
         """The recorded people (an empty table without ``humans.replay``)."""
         self._replay_fields = tuple(replay_arrays(self.replay, self.cfg))
 

@@ -23,7 +23,7 @@ from .env import reset_arrays
 
 class MixedNavEnv:
     """Sub-batches of envs of different scenarios stepped as one batch (autoreset as
-    each sub-batch does). ``cfg`` is the first sub-batch's scenario."""
+    each sub-batch does). ``cfg`` and ``world`` are the first sub-batch's."""
 
     def __init__(self, envs: Sequence[Any]) -> None:
         if not envs:
@@ -50,6 +50,7 @@ class MixedNavEnv:
         self.num_envs = int(self.offsets[-1])
         self.num_actions = self.envs[0].num_actions
         self.cfg = self.envs[0].cfg
+        self.world = self.envs[0].world
 
     def observation_shapes(self) -> dict[str, tuple[tuple[int, ...], Any]]:
         return dict(self._shapes)

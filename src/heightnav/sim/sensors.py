@@ -36,8 +36,8 @@ from numba import njit
 
 from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
 from .jit import leaf
+from .placement import observed_pose, rect_corner
 from .rng import normal
-from .world import observed_pose, rect_corner
 
 
 @njit(cache=True)

@@ -11,7 +11,7 @@ Everything the step needs lives in two named tuples that numba kernels take whol
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -144,7 +144,9 @@ class Params(NamedTuple):
     replay_keep: float
 
 
-def make_params(cfg: ScenarioConfig) -> Params:
+def make_params(cfg: ScenarioConfig, robot: Any) -> Params:
+    """The kernels' settings of a validated scenario; ``robot``: its
+    :class:`~heightnav.sim.world.RobotLimits` (the one form the limits take)."""
     h, o, r, s, w, rw = cfg.humans, cfg.obstacles, cfg.robot, cfg.sensors, cfg.world, cfg.reward
     return Params(
         time_step=w.time_step, max_steps=w.max_steps, half=w.arena_size / 2,
@@ -172,8 +174,8 @@ def make_params(cfg: ScenarioConfig) -> Params:
         rotate=o.rotate, obstacle_tries=o.max_placement_tries,
         corner_place=o.placement == "corner", corner_lo=float(o.corner_range[0]),
         corner_hi=float(o.corner_range[1]),
-        robot_radius=r.radius, max_speed=r.max_speed, max_rotation=r.max_rotation,
-        delta_speed=r.delta_speed, delta_rotation=r.delta_rotation,
+        robot_radius=robot.radius, max_speed=robot.max_speed, max_rotation=robot.max_rotation,
+        delta_speed=robot.delta_speed, delta_rotation=robot.delta_rotation,
         goal_dist_min=r.goal_dist_min, goal_dist_max=r.goal_dist_max,
         min_crossed=r.min_crossed_obstacles, robot_tries=r.max_placement_tries,
         start_box=cfg.start_goal_box,
@@ -183,7 +185,7 @@ def make_params(cfg: ScenarioConfig) -> Params:
         start_delay=r.start_delay_steps, track_width=r.track_width, wheelbase=r.wheelbase,
         max_steering=r.max_steering, command_delay=r.command_delay_steps,
         reference_reward=rw.variant == "reference", goal_reward=rw.goal_reward,
-        collision_penalty=rw.collision_penalty, goal_radius=cfg.goal_radius,
+        collision_penalty=rw.collision_penalty, goal_radius=robot.goal_radius,
         discomfort_dist=rw.discomfort_dist, potential_scale=rw.potential_scale,
         spin_scale=rw.spin_scale, spin_in_place=rw.spin_in_place_penalty,
         time_penalty=rw.time_penalty, reverse_scale=rw.reverse_scale,
@@ -250,10 +252,12 @@ class State(NamedTuple):
     replay_keep: np.ndarray  # (B, H) bool: the table slots in this episode (keep_fraction)
 
 
-def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
-    n_h = cfg.human_capacity
+def allocate_state(world: Any, n_envs: int) -> State:
+    """Zeroed arrays of ``n_envs`` envs of a :class:`~heightnav.sim.world.World`."""
+    cfg = world.cfg
+    n_h = world.human_capacity
     n_a = n_h + 1
-    n_o = cfg.max_obstacles
+    n_o = world.max_obstacles
     n_v = 4 * n_o + 4
     b = n_envs
     return State(
@@ -278,7 +282,7 @@ def allocate_state(cfg: ScenarioConfig, n_envs: int) -> State:
         reward_terms=np.zeros((b, len(REWARD_TERMS))), episode_return=np.zeros(b),
         fallbacks=np.zeros((b, len(FALLBACK_NAMES)), np.int64),
         social=np.zeros((b, len(SOCIAL_NAMES))),
-        circle_world=np.zeros((b, cfg.max_obstacle_circles if cfg.sensors.obstacle_circles
+        circle_world=np.zeros((b, world.max_obstacle_circles if cfg.sensors.obstacle_circles
                                else 0, 2)),
         n_circle_world=np.zeros(b, np.int64),
         replay_row=np.zeros(b, np.int64),

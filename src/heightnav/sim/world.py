@@ -1,459 +1,96 @@
-"""World generation: obstacles, robot start/goal, humans; one numba kernel per batch.
+"""The World: a scenario compiled once, for every consumer.
 
-An episode's world is a pure function of its seed: env ``b`` draws everything from
-its own stream ``State.rng[b]``, seeded from ``State.seed[b]``. Every placement rule
-has a bounded number of tries and an explicit, counted fallback
-(:data:`~heightnav.sim.state.FALLBACK_NAMES`); nothing loops forever.
+:func:`build_world` loads and validates a scenario once and builds from it everything
+that is not plain settings: the map's obstacles and regions, the recorded people's table,
+the kernels' :class:`~heightnav.sim.state.Params`, the robot's limits and the padded
+sizes. The env, the planners, the networks, the deploy observer and the Gymnasium spaces
+all take the :class:`World` (``env.world``); none of them reads or validates the
+scenario again.
 """
 
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
 
-import numpy as np
-from numba import njit
-
-from .geometry import obstacle_distance, segment_hits_rect
-from .jit import leaf
-from .orca import _add_polygon
-from .replay import place_robot_replay
-from .rng import normal, randint, uniform, uniform_range
-from .state import SO_D0, SO_HEAD0, SO_THETA
-
-# fallback columns (see state.FALLBACK_NAMES)
-FB_GAP, FB_OBST_DROP, FB_RULE, FB_ROBOT, FB_HUMAN_DROP, FB_GOAL = range(6)
-_CLEAR = 0.05  # free margin kept around bodies at placement (m)
-
-
-@leaf
-def _rects_separated(a, b, gap):
-    """True if oriented rectangles a and b (cx, cy, hw, hh, angle) are >= gap apart
-    along one of their four edge normals (separating-axis test)."""
-    for which in range(2):
-        ang = a[4] if which == 0 else b[4]
-        for k in range(2):
-            ax = math.cos(ang + k * 0.5 * math.pi)
-            ay = math.sin(ang + k * 0.5 * math.pi)
-            ra = abs(a[2] * (math.cos(a[4]) * ax + math.sin(a[4]) * ay)) + abs(
-                a[3] * (-math.sin(a[4]) * ax + math.cos(a[4]) * ay))
-            rb = abs(b[2] * (math.cos(b[4]) * ax + math.sin(b[4]) * ay)) + abs(
-                b[3] * (-math.sin(b[4]) * ax + math.cos(b[4]) * ay))
-            dist = abs((b[0] - a[0]) * ax + (b[1] - a[1]) * ay)
-            if dist - ra - rb >= gap:
-                return True
-    return False
+from ..config import (
+    ScenarioConfig,
+    human_capacity,
+    load_scenario,
+    max_obstacle_circles,
+    max_obstacles,
+)
+from ..crowds.table import ReplayTable, scenario_replay
+from ..maps.layout import MapLayout, scenario_layout
+from .state import Params, make_params
 
 
-@njit(cache=True)
-def _place_obstacles(S, P, L, b):
-    """The map's rectangles (if any), then the random ones, clear of all placed."""
-    rng = S.rng
-    n_want = randint(rng, b, P.obstacle_min, P.obstacle_max)
-    rects = S.rects[b]
-    gap = P.min_gap
-    n = L.rects.shape[0]
-    rects[:n] = L.rects
-    cand = np.zeros(5)
-    for _ in range(n_want):
-        placed = False
-        while not placed:
-            for _t in range(P.obstacle_tries):
-                wdt = min(P.size_max, max(P.size_min, P.size_mean + P.size_std * normal(rng, b)))
-                lng = min(P.size_max, max(P.size_min, P.size_mean + P.size_std * normal(rng, b)))
-                ang = uniform_range(rng, b, 0.0, math.pi) if P.rotate else 0.0
-                c = abs(math.cos(ang))
-                s = abs(math.sin(ang))
-                ext_x = c * wdt / 2 + s * lng / 2
-                ext_y = s * wdt / 2 + c * lng / 2
-                if ext_x >= P.half or ext_y >= P.half:
-                    continue
-                if P.corner_place:
-                    # the reference's rule: lower-left corner uniform in a fixed range
-                    cand[0] = uniform_range(rng, b, P.corner_lo, P.corner_hi) + ext_x
-                    cand[1] = uniform_range(rng, b, P.corner_lo, P.corner_hi) + ext_y
-                else:
-                    cand[0] = uniform_range(rng, b, -P.half + ext_x, P.half - ext_x)
-                    cand[1] = uniform_range(rng, b, -P.half + ext_y, P.half - ext_y)
-                cand[2] = wdt / 2
-                cand[3] = lng / 2
-                cand[4] = ang
-                ok = True
-                for k in range(n):
-                    if not _rects_separated(rects[k], cand, gap):
-                        ok = False
-                        break
-                if ok:
-                    rects[n, :] = cand
-                    n += 1
-                    placed = True
-                    break
-            if not placed:
-                gap *= 0.5
-                S.fallbacks[b, FB_GAP] += 1
-                if gap < 0.05:
-                    S.fallbacks[b, FB_OBST_DROP] += 1
-                    break
-    S.n_rects[b] = n
+class RobotLimits(NamedTuple):
+    """The robot's body and command limits (from ``robot.*``), as every consumer reads them."""
+
+    radius: float
+    max_speed: float
+    max_rotation: float
+    delta_speed: float
+    delta_rotation: float
+    goal_radius: float
 
 
-@njit(cache=True, inline="always")
-def rect_corner(rect, m):
-    """Corner ``m`` (0-3) of a rectangle ``[cx, cy, half width, half length, angle]``,
-    counter-clockwise from (-half width, -half length) of its own frame: the one corner
-    order of the polygons (``_build_edges``) and the obstacle-vertex sensor."""
-    cx, cy, hw, hh, ang = rect[0], rect[1], rect[2], rect[3], rect[4]
-    lx = -hw if m == 0 or m == 3 else hw
-    ly = -hh if m < 2 else hh
-    c = math.cos(ang)
-    s = math.sin(ang)
-    return cx + c * lx - s * ly, cy + s * lx + c * ly
+@dataclass(frozen=True, eq=False)
+class World:
+    """A validated scenario and what is built from it; make one with :func:`build_world`."""
+
+    cfg: ScenarioConfig
+    """The validated settings (the world's own copy: editing it changes nothing built)."""
+    layout: MapLayout
+    """The map's obstacles and regions (empty arrays for the random arena)."""
+    replay: ReplayTable
+    """The recorded people (an empty table without ``humans.replay``)."""
+    robot: RobotLimits
+    params: Params
+    """The kernels' settings."""
+    human_capacity: int
+    """Human slots of the simulator (the most humans an episode can hold)."""
+    max_humans: int
+    """Padded size of the observed human set."""
+    max_obstacles: int
+    """Rectangles an episode can hold: the map's plus the random ones."""
+    max_obstacle_circles: int
+    """Padded size of the obstacle-circle observation."""
+
+    @property
+    def name(self) -> str:
+        return self.cfg.name
+
+    @property
+    def arena_half(self) -> float:
+        """Half side of the square arena (m): walls at +- this."""
+        return self.params.half
 
 
-@njit(cache=True)
-def _build_edges(S, P, b):
-    """Obstacle polygons for ORCA and rays: rectangles CCW, then the arena CW."""
-    poly = np.empty((4, 2))
-    count = 0
-    for k in range(S.n_rects[b]):
-        for m in range(4):
-            poly[m, 0], poly[m, 1] = rect_corner(S.rects[b, k], m)
-        count = _add_polygon(poly, S.verts[b], S.nxt[b], S.prv[b], S.vdir[b], S.convex[b],
-                             count)
-    h = P.half
-    poly[0, 0], poly[0, 1] = -h, -h
-    poly[1, 0], poly[1, 1] = -h, h
-    poly[2, 0], poly[2, 1] = h, h
-    poly[3, 0], poly[3, 1] = h, -h
-    count = _add_polygon(poly, S.verts[b], S.nxt[b], S.prv[b], S.vdir[b], S.convex[b], count)
-    S.n_verts[b] = count
+def build_world(scenario: str | Path | ScenarioConfig | World = "train",
+                overrides: dict[str, Any] | list[str] | None = None) -> World:
+    """The :class:`World` of a scenario name, YAML path or config (validated here, once);
+    a :class:`World` without overrides is returned as it is."""
+    if isinstance(scenario, World):
+        if not overrides:
+            return scenario
+        scenario = scenario.cfg
+    return compile_world(load_scenario(scenario, overrides))
 
 
-@leaf
-def _build_circles(S, P, b):
-    """The obstacle circles (DS-RNN's input) of env b in the world frame: static for the
-    episode, so a step only shifts them to the robot (sensors._obstacle_circles)."""
-    n = 0
-    cap = S.circle_world.shape[1]
-    for k in range(S.n_rects[b]):
-        base = 4 * k  # rectangle k owns vertices 4k..4k+3 (_build_edges)
-        for m in range(4):
-            e = base + m
-            j = S.nxt[b, e]
-            ax = S.verts[b, e, 0]
-            ay = S.verts[b, e, 1]
-            length = math.sqrt((S.verts[b, j, 0] - ax) ** 2 + (S.verts[b, j, 1] - ay) ** 2)
-            count = max(1, int(math.ceil(length / P.circle_spacing)))
-            for c in range(count):
-                if n >= cap:
-                    S.n_circle_world[b] = n
-                    return
-                t = c / count
-                S.circle_world[b, n, 0] = ax + t * (S.verts[b, j, 0] - ax)
-                S.circle_world[b, n, 1] = ay + t * (S.verts[b, j, 1] - ay)
-                n += 1
-    S.n_circle_world[b] = n
-
-
-@njit(cache=True)
-def build_static(S, P, b):
-    """Everything derived from env b's rectangles: ORCA/ray polygons, obstacle circles.
-    Call it after changing ``S.rects`` / ``S.n_rects`` by hand."""
-    _build_edges(S, P, b)
-    if S.circle_world.shape[1] > 0:
-        _build_circles(S, P, b)
-
-
-@leaf
-def is_free(S, P, b, x, y, radius):
-    """A disc of ``radius`` at (x, y) is inside the arena and clear of all rectangles."""
-    if abs(x) > P.half - radius - _CLEAR or abs(y) > P.half - radius - _CLEAR:
-        return False
-    return obstacle_distance(x, y, S.rects[b], S.n_rects[b]) > radius + _CLEAR
-
-
-@leaf
-def _in_region(S, b, regions, lim):
-    """A uniform point in a uniformly chosen box of ``regions`` (R, 4), kept inside
-    +-lim."""
-    box = regions[randint(S.rng, b, 0, regions.shape[0] - 1)]
-    x = uniform_range(S.rng, b, max(-lim, box[0]), min(lim, box[2]))
-    y = uniform_range(S.rng, b, max(-lim, box[1]), min(lim, box[3]))
-    return x, y
-
-
-@leaf
-def _place_robot(S, P, L, b):
-    rng = S.rng
-    H = S.pos.shape[1] - 1
-    rr = P.robot_radius
-    lim = P.half - rr - _CLEAR
-    best = -1
-    sx = sy = gx = gy = 0.0
-    tries = P.robot_tries
-    t = 0
-    while t < tries or (best < 0 and t < 10 * tries):
-        t += 1
-        if L.robot_start.shape[0] > 0:
-            x0, y0 = _in_region(S, b, L.robot_start, lim)
-        elif P.start_box > 0.0:
-            x0 = uniform_range(rng, b, -P.start_box, P.start_box)
-            y0 = uniform_range(rng, b, -P.start_box, P.start_box)
-        else:
-            x0 = uniform_range(rng, b, -lim, lim)
-            y0 = uniform_range(rng, b, -lim, lim)
-        if not is_free(S, P, b, x0, y0, rr + 0.25):
-            continue
-        if L.robot_goal.shape[0] > 0:
-            x1, y1 = _in_region(S, b, L.robot_goal, lim)
-            dist = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
-            if dist < P.goal_dist_min or dist > P.goal_dist_max:
-                continue
-        elif P.start_box > 0.0 and L.robot_start.shape[0] == 0:
-            # start and goal each uniform in the box, redrawn until the distance fits
-            x1 = uniform_range(rng, b, -P.start_box, P.start_box)
-            y1 = uniform_range(rng, b, -P.start_box, P.start_box)
-            dist = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
-            if dist < P.goal_dist_min or dist > P.goal_dist_max:
-                continue
-        else:
-            dist = uniform_range(rng, b, P.goal_dist_min, P.goal_dist_max)
-            ang = uniform_range(rng, b, -math.pi, math.pi)
-            x1 = x0 + dist * math.cos(ang)
-            y1 = y0 + dist * math.sin(ang)
-        if not is_free(S, P, b, x1, y1, rr + 0.25):
-            continue
-        crossed = 0
-        if P.min_crossed > 0:
-            for k in range(S.n_rects[b]):
-                r = S.rects[b, k]
-                if segment_hits_rect(x0, y0, x1, y1, r[0], r[1], r[2], r[3], r[4]):
-                    crossed += 1
-        if crossed > best:
-            best = crossed
-            sx, sy, gx, gy = x0, y0, x1, y1
-        if best >= P.min_crossed:
-            break
-    if best < 0:
-        # no free start/goal pair found: keep the arena centre line, counted
-        S.fallbacks[b, FB_ROBOT] += 1
-        sx, sy, gx, gy = -0.5 * P.goal_dist_min, 0.0, 0.5 * P.goal_dist_min, 0.0
-    elif best < P.min_crossed:
-        S.fallbacks[b, FB_RULE] += 1
-    S.pos[b, H, 0] = sx
-    S.pos[b, H, 1] = sy
-    S.goal[b, H, 0] = gx
-    S.goal[b, H, 1] = gy
-    S.theta[b] = uniform_range(rng, b, -math.pi, math.pi)
-
-
-@leaf
-def _clear_of_agents(S, P, b, x, y, n_placed, start_clearance):
-    """(x, y) keeps a human clear of the humans placed so far, of the robot's goal, and at
-    least ``start_clearance`` (and 0.3 m between surfaces) from the robot's start."""
-    H = S.pos.shape[1] - 1
-    hr = P.human_radius
-    for j in range(n_placed):
-        if (S.pos[b, j, 0] - x) ** 2 + (S.pos[b, j, 1] - y) ** 2 < (2 * hr + _CLEAR) ** 2:
-            return False
-    near = hr + P.robot_radius + 0.3
-    for k in range(2):  # robot start and robot goal
-        px = S.pos[b, H, 0] if k == 0 else S.goal[b, H, 0]
-        py = S.pos[b, H, 1] if k == 0 else S.goal[b, H, 1]
-        clearance = max(near, start_clearance) if k == 0 else near
-        if (px - x) ** 2 + (py - y) ** 2 < clearance * clearance:
-            return False
-    return True
-
-
-@leaf
-def random_human_goal(S, P, L, b, i):
-    """A new free goal for human i: uniform in the arena, or in one of the map's human
-    regions; the mirrored position as fallback."""
-    hr = P.human_radius
-    lim = P.half - hr - _CLEAR
-    for _t in range(P.human_tries):
-        if L.human_regions.shape[0] > 0:
-            x, y = _in_region(S, b, L.human_regions, lim)
-        elif P.circle_goals:
-            # the reference's rule: a circle point plus U(0, noise) on each axis
-            ang = uniform_range(S.rng, b, -math.pi, math.pi)
-            x = P.circle_radius * math.cos(ang) + uniform_range(S.rng, b, 0.0, P.circle_noise)
-            y = P.circle_radius * math.sin(ang) + uniform_range(S.rng, b, 0.0, P.circle_noise)
-        else:
-            x = uniform_range(S.rng, b, -lim, lim)
-            y = uniform_range(S.rng, b, -lim, lim)
-        if is_free(S, P, b, x, y, hr):
-            S.goal[b, i, 0] = x
-            S.goal[b, i, 1] = y
-            return
-    S.fallbacks[b, FB_GOAL] += 1
-    S.goal[b, i, 0] = -S.pos[b, i, 0]
-    S.goal[b, i, 1] = -S.pos[b, i, 1]
-
-
-@leaf
-def _place_humans(S, P, L, b):
-    rng = S.rng
-    H = S.pos.shape[1] - 1
-    hr = P.human_radius
-    if P.static_added:  # the reference: dynamic humans plus static ones on top
-        n_dyn = randint(rng, b, P.human_min, P.human_max)
-        n_static = randint(rng, b, P.static_min, P.static_max)
-        n_h = n_dyn + n_static
-    else:
-        n_h = randint(rng, b, P.human_min, P.human_max)
-        n_static = randint(rng, b, P.static_min, min(P.static_max, n_h))
-    lim = P.half - hr - _CLEAR
-    n = 0
-    for k in range(n_h):
-        dynamic = k < n_h - n_static
-        placed = False
-        for _t in range(P.human_tries):
-            if L.human_regions.shape[0] > 0:
-                x, y = _in_region(S, b, L.human_regions, lim)
-                ang = 0.0
-            elif dynamic or P.static_on_circle:
-                ang = uniform_range(rng, b, -math.pi, math.pi)
-                x = P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
-                                                                     P.circle_noise)
-                y = P.circle_radius * math.sin(ang) + uniform_range(rng, b, -P.circle_noise,
-                                                                     P.circle_noise)
-            else:
-                x = uniform_range(rng, b, -lim, lim)
-                y = uniform_range(rng, b, -lim, lim)
-            clearance = P.start_clearance if dynamic else P.static_start_clearance
-            if L.human_regions.shape[0] > 0:
-                clearance = 0.0  # map regions place people where the map's author chose
-            if not (is_free(S, P, b, x, y, hr) and _clear_of_agents(S, P, b, x, y, n, clearance)):
-                continue
-            if (dynamic and P.mirror_goal and L.human_regions.shape[0] == 0
-                    and not is_free(S, P, b, -x, -y, hr)):
-                continue  # the reference redraws a start whose mirrored goal is blocked
-            placed = True
-            break
-        if not placed:
-            S.fallbacks[b, FB_HUMAN_DROP] += 1
-            continue
-        S.pos[b, n, 0] = x
-        S.pos[b, n, 1] = y
-        S.active[b, n] = True
-        S.radius[b, n] = hr + P.safety_margin
-        if dynamic:
-            S.compute[b, n] = True
-            S.max_speed[b, n] = uniform_range(rng, b, P.speed_min, P.speed_max)
-            S.reactive[b, n] = uniform(rng, b) < P.reactive_fraction
-            if P.sf_fraction > 0.0:  # drawn only then: ORCA-only episodes stay as they were
-                S.social_force[b, n] = uniform(rng, b) < P.sf_fraction
-            if L.human_regions.shape[0] > 0:
-                random_human_goal(S, P, L, b, n)
-            elif P.mirror_goal:
-                S.goal[b, n, 0] = -x
-                S.goal[b, n, 1] = -y
-            else:
-                # circle crossing: goal opposite the start; random free goal if blocked
-                gx = -P.circle_radius * math.cos(ang) + uniform_range(rng, b, -P.circle_noise,
-                                                                       P.circle_noise)
-                gy = -P.circle_radius * math.sin(ang) + uniform_range(rng, b, -P.circle_noise,
-                                                                       P.circle_noise)
-                if is_free(S, P, b, gx, gy, hr):
-                    S.goal[b, n, 0] = gx
-                    S.goal[b, n, 1] = gy
-                else:
-                    random_human_goal(S, P, L, b, n)
-        else:
-            S.goal[b, n, 0] = x
-            S.goal[b, n, 1] = y
-        n += 1
-    # reactive humans see the robot (agent H); the others do not
-    for i in range(H):
-        S.ignore[b, i, H] = not S.reactive[b, i]
-
-
-@njit(cache=True, inline="always")
-def record_pose(S, b):
-    """Store env b's robot pose of this step in the observation-delay ring."""
-    k = S.pose_hist.shape[1]
-    if k > 1:
-        H = S.pos.shape[1] - 1
-        slot = S.step[b] % k
-        S.pose_hist[b, slot, 0] = S.pos[b, H, 0]
-        S.pose_hist[b, slot, 1] = S.pos[b, H, 1]
-        S.pose_hist[b, slot, 2] = S.theta[b]
-
-
-@njit(cache=True, inline="always")
-def observed_pose(S, b):
-    """The robot pose the observation uses: observation_delay steps old (the start pose
-    before that many steps were taken)."""
-    k = S.pose_hist.shape[1]
-    H = S.pos.shape[1] - 1
-    if k == 1:
-        return S.pos[b, H, 0], S.pos[b, H, 1], S.theta[b]
-    slot = (S.step[b] + 1) % k  # written k-1 steps ago
-    return S.pose_hist[b, slot, 0], S.pose_hist[b, slot, 1], S.pose_hist[b, slot, 2]
-
-
-@njit(cache=True)
-def reset_envs(S, P, L, R, mask, seeds, seed_rng):
-    """Start a new episode in every env b with ``mask[b]`` from ``seeds[b]``; ``L`` is
-    the scenario's :class:`~heightnav.maps.layout.MapLayout` (empty for the random arena),
-    ``R`` its :class:`~heightnav.crowds.table.ReplayTable` (empty without replay).
-
-    ``seed_rng`` holds the scrambled seeds (see :func:`heightnav.sim.rng.seed_state`).
-    """
-    H = S.pos.shape[1] - 1
-    for b in range(S.pos.shape[0]):
-        if not mask[b]:
-            continue
-        S.seed[b] = seeds[b]
-        S.rng[b] = seed_rng[b]
-        S.pos[b] = 0.0
-        S.vel[b] = 0.0
-        S.pref[b] = 0.0
-        S.goal[b] = 0.0
-        S.radius[b] = 0.0
-        S.max_speed[b] = 0.0
-        S.active[b] = False
-        S.compute[b] = False
-        S.reactive[b] = False
-        S.social_force[b] = False
-        S.ignore[b] = False
-        S.speed_hist[b] = 0.0
-        S.rects[b] = 0.0
-        S.fallbacks[b] = 0
-        _place_obstacles(S, P, L, b)
-        build_static(S, P, b)
-        if P.replay:
-            S.step[b] = 0
-            place_robot_replay(S, P, R, b)
-        else:
-            _place_robot(S, P, L, b)
-            _place_humans(S, P, L, b)
-        # the robot as an ORCA agent, seen by reactive humans only
-        S.active[b, H] = True
-        # reactive humans may give the robot a wider berth (robot_radius_scale)
-        S.radius[b, H] = P.robot_radius * P.robot_radius_scale + P.safety_margin
-        S.max_speed[b, H] = P.max_speed
-        S.v[b] = 0.0
-        S.w[b] = 0.0
-        S.cmd_hist[b] = 0.0
-        S.exec_vw[b] = 0.0
-        S.step[b] = 0
-        for k in range(S.pose_hist.shape[1]):
-            S.pose_hist[b, k, 0] = S.pos[b, H, 0]
-            S.pose_hist[b, k, 1] = S.pos[b, H, 1]
-            S.pose_hist[b, k, 2] = S.theta[b]
-        S.outcome[b] = 0
-        dx = S.goal[b, H, 0] - S.pos[b, H, 0]
-        dy = S.goal[b, H, 1] - S.pos[b, H, 1]
-        S.prev_goal_dist[b] = math.sqrt(dx * dx + dy * dy)
-        S.path_length[b] = 0.0
-        S.min_human_dist[b] = np.inf
-        S.near_human_steps[b] = 0
-        S.social[b] = 0.0
-        err = math.atan2(dy, dx) - S.theta[b]
-        S.social[b, SO_HEAD0] = abs(math.atan2(math.sin(err), math.cos(err)))
-        S.social[b, SO_THETA] = S.theta[b]
-        S.social[b, SO_D0] = S.prev_goal_dist[b]
-        S.reward_terms[b] = 0.0
-        S.episode_return[b] = 0.0
+def compile_world(cfg: ScenarioConfig) -> World:
+    """The :class:`World` of a config :func:`~heightnav.config.load_scenario` returned
+    (no validation here: :func:`build_world` is the entry for everything else)."""
+    layout = scenario_layout(cfg)
+    replay = scenario_replay(cfg)
+    r = cfg.robot
+    robot = RobotLimits(r.radius, r.max_speed, r.max_rotation, r.delta_speed,
+                        r.delta_rotation, cfg.goal_radius)
+    capacity = human_capacity(cfg, replay)
+    return World(cfg=cfg, layout=layout, replay=replay, robot=robot,
+                 params=make_params(cfg, robot), human_capacity=capacity,
+                 max_humans=cfg.sensors.max_humans or capacity,
+                 max_obstacles=max_obstacles(cfg, layout),
+                 max_obstacle_circles=max_obstacle_circles(cfg, layout))
