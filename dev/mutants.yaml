@@ -332,3 +332,13 @@
   find: "    return sorted(_manifest())"
   replace: "    return sorted(p.stem for p in SHIPPED_DIR.glob(f\"*{SUFFIX}\"))"
   tests: [tests/test_manifest.py]
+- id: contact-speed-sign-flipped
+  file: src/heightnav/sim/dynamics.py
+  find: "return vx * ux + vy * uy, -(vel[k, 0] * ux + vel[k, 1] * uy)"
+  replace: "return -(vx * ux + vy * uy), vel[k, 0] * ux + vel[k, 1] * uy"
+  tests: [tests/test_metrics.py]
+- id: at-fault-without-the-creep-margin
+  file: src/heightnav/core/metrics.py
+  find: "return float(record[\"contact_robot_speed\"]) > AT_FAULT_SPEED"
+  replace: "return float(record[\"contact_robot_speed\"]) > 0.0"
+  tests: [tests/test_metrics.py]

@@ -45,16 +45,22 @@ def test_runner_gives_the_same_records_at_any_batch_size():
 
 
 def test_runner_records_each_wanted_seed_and_no_filler_episode():
-    """With more envs than seeds the spare envs run unrecorded filler episodes; those that
-    end before the wanted one must neither be returned nor end the run early."""
+    """An env whose seed list has run out runs unrecorded filler episodes; one that ends
+    before a wanted episode must neither be returned nor end the run early."""
+    from heightnav.core.runner import FILLER_SEED_BASE
+
     planner = make("goal_seeker", BatchedNavEnv("train", 1))
     first = run_episodes(planner, "train", list(range(10)), num_envs=1, shortest_paths=False)
-    longest = max(first, key=lambda r: r["steps"])
-    assert longest["steps"] > min(r["steps"] for r in first)
-    again = run_episodes(planner, "train", [longest["seed"]], num_envs=6,
-                         shortest_paths=False)
-    assert [r["seed"] for r in again] == [longest["seed"]]
-    assert again[0]["steps"] == longest["steps"]
+    short = min(first, key=lambda r: r["steps"])
+    long = max(first, key=lambda r: r["steps"])
+    (filler,) = run_episodes(planner, "train", [FILLER_SEED_BASE], num_envs=1,
+                             shortest_paths=False)
+    # the short episode's env starts the first filler, which ends before the long one
+    assert short["steps"] + filler["steps"] < long["steps"]
+    both = run_episodes(planner, "train", [short["seed"], long["seed"]], num_envs=2,
+                        shortest_paths=False)
+    assert [(r["seed"], r["steps"]) for r in both] == [(short["seed"], short["steps"]),
+                                                       (long["seed"], long["steps"])]
 
 
 def test_train_then_eval_a_checkpoint_from_the_cli(tmp_path, capsys):

@@ -203,9 +203,10 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
         per = test.get("episodes_per_scenario", "?")
         lines += [f"## Test: {per} episodes per setting (test seeds, disjoint from training "
                   "and validation)", "",
-                  "| setting | success (95% CI) | collision | human | obstacle/wall | "
-                  "timeout | nav time (s) | path (m) | reverse fraction |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "| setting | success (95% CI) | collision | human | robot at fault | "
+                  "hit by a person | obstacle/wall | timeout | nav time (s) | path (m) | "
+                  "reverse fraction |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for scen, s in test["scenarios"].items():
             lo, hi = s.get("success_rate_ci95", (float("nan"),) * 2)
             other = float(s.get("obstacle_collision_rate", 0)) + \
@@ -213,7 +214,9 @@ def model_card(name: str, ckpt: dict[str, Any], last: dict[str, str],
             lines.append(
                 f"| {scen} | {_fmt(s['success_rate'])} ({_fmt(lo)}-{_fmt(hi)}) | "
                 f"{_fmt(s['collision_rate'])} | {_fmt(s.get('human_collision_rate'))} | "
-                f"{_fmt(other)} | {_fmt(s['timeout_rate'])} | {_fmt(s.get('nav_time'), 2)} | "
+                f"{_fmt(s.get('at_fault_collision_rate'))} | "
+                f"{_fmt(s.get('hit_collision_rate'))} | {_fmt(other)} | "
+                f"{_fmt(s['timeout_rate'])} | {_fmt(s.get('nav_time'), 2)} | "
                 f"{_fmt(s.get('path_length'), 2)} | {_fmt(s.get('reverse_fraction'))} |")
         lines += ["", f"Reproduce: `heightnav eval --policy {policy_arg} --scenario "
                   f"{','.join(test['scenarios'])} --episodes {per}`.", ""]

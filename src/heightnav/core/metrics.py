@@ -21,6 +21,21 @@ OUTCOME_RATES = {
 }
 
 
+AT_FAULT_SPEED = 0.05
+"""m/s: a collision with a person is the robot's (``at_fault_collision_rate``) when the
+robot moved toward them faster than this at contact (its velocity along the line between
+the centres, ``contact_robot_speed``); otherwise it was hit while standing, creeping or
+moving away (``hit_collision_rate``). Wheel noise moves a standing robot by ~0.005 m/s."""
+
+
+def at_fault(record: dict[str, Any]) -> bool | None:
+    """Whether an episode's collision with a person was the robot's (see
+    :data:`AT_FAULT_SPEED`); None for other outcomes or a record without contact speeds."""
+    if record["outcome"] != "collision_human" or "contact_robot_speed" not in record:
+        return None
+    return float(record["contact_robot_speed"]) > AT_FAULT_SPEED
+
+
 def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion (95% by default)."""
     if n <= 0:
@@ -53,6 +68,15 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         k = sum(1 for r in records if r["outcome"] in outcomes)
         out[key] = k / n if n else float("nan")
         out[key + "_ci95"] = wilson_interval(k, n)
+    # the human collisions split by fault, where the records carry contact speeds
+    if n and all("contact_robot_speed" in r for r in records):
+        faults = [at_fault(r) for r in records]
+        for key, flag in (("at_fault_collision_rate", True), ("hit_collision_rate", False)):
+            k = sum(1 for f in faults if f is flag)
+            out[key], out[key + "_ci95"] = k / n, wilson_interval(k, n)
+    else:
+        for key in ("at_fault_collision_rate", "hit_collision_rate"):
+            out[key], out[key + "_ci95"] = float("nan"), (float("nan"), float("nan"))
     ok = [r for r in records if r["outcome"] == "success"]
     for key in ("nav_time", "path_length"):
         mean, sem = mean_and_sem([float(r[key]) for r in ok])

@@ -286,12 +286,14 @@ def write_results(results: dict[str, Any], json_path: str | None, csv_path: str 
 
 
 def format_summary(results: dict[str, Any]) -> str:
-    lines = [f"{'scenario':18s} {'success':>8s} {'collision':>9s} {'human':>6s} {'obst':>6s} "
-             f"{'wall':>6s} {'timeout':>8s} {'nav time':>9s} {'path':>6s}"]
+    lines = [f"{'scenario':18s} {'success':>8s} {'collision':>9s} {'human':>6s} {'fault':>6s} "
+             f"{'hit':>6s} {'obst':>6s} {'wall':>6s} {'timeout':>8s} {'nav time':>9s} "
+             f"{'path':>6s}"]
     for name, s in results["scenarios"].items():
         lines.append(
             f"{name:18s} {s['success_rate']:8.3f} {s['collision_rate']:9.3f} "
-            f"{s['human_collision_rate']:6.3f} {s['obstacle_collision_rate']:6.3f} "
+            f"{s['human_collision_rate']:6.3f} {s.get('at_fault_collision_rate', np.nan):6.3f} "
+            f"{s.get('hit_collision_rate', np.nan):6.3f} {s['obstacle_collision_rate']:6.3f} "
             f"{s['wall_collision_rate']:6.3f} {s['timeout_rate']:8.3f} {s['nav_time']:9.2f} "
             f"{s['path_length']:6.2f}")
     for name, s in results["scenarios"].items():

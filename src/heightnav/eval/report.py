@@ -24,6 +24,8 @@ COLUMNS = {
     "success_rate": ("Success", True),
     "collision_rate": ("Coll.", False),
     "human_collision_rate": ("Coll. human", False),
+    "at_fault_collision_rate": ("robot at fault", False),
+    "hit_collision_rate": ("hit by a person", False),
     "obstacle_collision_rate": ("Coll. obst.", False),
     "wall_collision_rate": ("Coll. wall", False),
     "timeout_rate": ("Timeout", False),

@@ -40,6 +40,8 @@ from .state import (
     RUNNING,
     SO_AX,
     SO_AY,
+    SO_CONTACT_HUMAN,
+    SO_CONTACT_ROBOT,
     SO_INTRUSION,
     SO_JERK,
     SO_JERK_N,
@@ -55,6 +57,29 @@ from .state import (
 
 # reward_terms columns (state.REWARD_TERMS)
 R_GOAL, R_COLLISION, R_DISCOMFORT, R_PROGRESS, R_SPIN, R_TIME, R_REVERSE = range(7)
+
+
+@leaf
+def contact_speeds(pos, vel, active, H, rx, ry, vx, vy, reach):
+    """At a collision with a person: how fast the robot (velocity vx, vy) moved toward
+    them and they toward the robot, along the line between the centres (m/s), for the
+    deepest contact; (0, 0) if no active person is within ``reach`` of the robot's
+    centre. The metrics tell a robot that drove into somebody from one that was hit."""
+    best, k = 0.0, -1
+    for i in range(H):
+        if active[i]:
+            d = math.sqrt((pos[i, 0] - rx) ** 2 + (pos[i, 1] - ry) ** 2) - reach
+            if d <= best:
+                best, k = d, i
+    if k < 0:
+        return 0.0, 0.0
+    dx = pos[k, 0] - rx
+    dy = pos[k, 1] - ry
+    n = math.sqrt(dx * dx + dy * dy)
+    if n < 1e-12:
+        return 0.0, 0.0
+    ux, uy = dx / n, dy / n
+    return vx * ux + vy * uy, -(vel[k, 0] * ux + vel[k, 1] * uy)
 
 
 @njit(cache=True, inline="always")
@@ -267,6 +292,11 @@ def _advance(S, P, L, R, robot_move, new_vel, rewards, terminated, truncated):
         elif d_human <= 0.0 or d_obst <= 0.0 or d_wall <= 0.0:
             if d_human <= 0.0:
                 outcome = COLLISION_HUMAN
+                robot_speed, human_speed = contact_speeds(
+                    S.pos[b], S.vel[b], S.active[b], H, rx, ry, robot_move[b, 0] / dt,
+                    robot_move[b, 1] / dt, hr + rr)
+                S.social[b, SO_CONTACT_ROBOT] = robot_speed
+                S.social[b, SO_CONTACT_HUMAN] = human_speed
             elif d_obst <= 0.0:
                 outcome = COLLISION_OBSTACLE
             else:

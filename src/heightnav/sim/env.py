@@ -37,6 +37,8 @@ from .state import (
     FALLBACK_NAMES,
     OUTCOME_NAMES,
     REWARD_TERMS,
+    SO_CONTACT_HUMAN,
+    SO_CONTACT_ROBOT,
     SO_D0,
     SO_HEAD0,
     SO_INTRUSION,
@@ -102,6 +104,8 @@ def social_metrics(acc: np.ndarray, steps: int, path_length: float) -> dict[str,
         "path_irregularity": float(extra_turn / path_length) if path_length > 1e-9 else 0.0,
         "start_goal_dist": float(acc[SO_D0]),
         "reverse_fraction": float(acc[SO_REVERSE] / n),
+        "contact_robot_speed": float(acc[SO_CONTACT_ROBOT]),
+        "contact_human_speed": float(acc[SO_CONTACT_HUMAN]),
     }
 
 

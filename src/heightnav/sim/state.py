@@ -29,9 +29,10 @@ FALLBACK_NAMES = ("obstacle_gap_relaxed", "obstacles_dropped", "robot_rule_dropp
 # per-episode accumulators of the social / smoothness metrics (``State.social`` columns)
 SOCIAL_NAMES = ("intrusion_steps", "personal_space_steps", "jerk_sum", "jerk_count",
                 "rotation_sum", "start_heading_error", "prev_theta", "prev_ux", "prev_uy",
-                "prev_ax", "prev_ay", "start_goal_dist", "reverse_steps")
+                "prev_ax", "prev_ay", "start_goal_dist", "reverse_steps",
+                "contact_robot_speed", "contact_human_speed")
 (SO_INTRUSION, SO_PERSONAL, SO_JERK, SO_JERK_N, SO_ROT, SO_HEAD0, SO_THETA, SO_UX, SO_UY,
- SO_AX, SO_AY, SO_D0, SO_REVERSE) = range(len(SOCIAL_NAMES))
+ SO_AX, SO_AY, SO_D0, SO_REVERSE, SO_CONTACT_ROBOT, SO_CONTACT_HUMAN) = range(len(SOCIAL_NAMES))
 INTRUSION_DIST = 0.25  # m between bodies: an intrusion
 PERSONAL_SPACE_DIST = 0.5  # m between bodies: inside personal space
 
