@@ -429,7 +429,7 @@ def test_a_cards_training_command_keeps_the_networks_kwargs():
 def test_the_table2_sweep_keeps_the_recipe_its_rows_were_trained_with():
     """configs/table2_sweep.yaml names the 2026-12 recipe by its own file, so a faster
     default in height.yaml never changes the Table II rows: its settings equal the stored
-    sweep's (models/table2_partial/, the trials already trained), which it continues."""
+    sweep's (training/table2_sweep/, the trials already trained), which it continues."""
     from pathlib import Path
 
     from heightnav.sweep import _same_sweep, load_spec
@@ -437,5 +437,5 @@ def test_the_table2_sweep_keeps_the_recipe_its_rows_were_trained_with():
     root = Path(__file__).resolve().parents[1]
     spec = load_spec(root / "configs" / "table2_sweep.yaml")
     assert Path(spec["base"]).name == "height_2026-12.yaml"
-    assert _same_sweep(spec) == _same_sweep(load_spec(root / "models" / "table2_partial"
+    assert _same_sweep(spec) == _same_sweep(load_spec(root / "training" / "table2_sweep"
                                                       / "sweep.yaml"))
