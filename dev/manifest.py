@@ -16,9 +16,7 @@ read the manifest; a model file that it does not list is not shipped.
 from __future__ import annotations
 
 import argparse
-import gzip
 import hashlib
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -27,6 +25,11 @@ from typing import Any
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))  # this checkout's heightnav, installed or not
+
+from heightnav.eval.report import load_results  # noqa: E402
+from heightnav.modelfile import read_header  # noqa: E402
+
 SHIPPED = ROOT / "src" / "heightnav" / "models"
 MANIFEST = SHIPPED / "manifest.yaml"
 # test records of the models trained outside a sweep (a sweep's trial keeps its own,
@@ -69,14 +72,8 @@ def records_path(name: str) -> Path | None:
     return path if path.is_file() else None
 
 
-def read_records(path: Path) -> dict[str, Any]:
-    opener = gzip.open if path.suffix == ".gz" else open
-    with opener(path, "rt") as f:
-        return json.load(f)
-
-
 def test_success(path: Path) -> dict[str, Any]:
-    data = read_records(path)
+    (data,) = load_results([path])
     return {"records": str(path.relative_to(ROOT)),
             "episodes": int(data["episodes_per_scenario"]),
             "success": {sc: round(float(s["success_rate"]), 4)
@@ -84,9 +81,6 @@ def test_success(path: Path) -> dict[str, Any]:
 
 
 def entry(weights: Path) -> dict[str, Any]:
-    sys.path.insert(0, str(ROOT / "src"))
-    from heightnav.modelfile import read_header
-
     name = weights.stem
     meta = read_header(weights)
     cfg, counters = meta["config"], meta.get("counters") or {}

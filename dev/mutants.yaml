@@ -334,8 +334,8 @@
   tests: [tests/test_manifest.py]
 - id: contact-speed-sign-flipped
   file: src/heightnav/sim/dynamics.py
-  find: "return vx * ux + vy * uy, -(vel[k, 0] * ux + vel[k, 1] * uy)"
-  replace: "return -(vx * ux + vy * uy), vel[k, 0] * ux + vel[k, 1] * uy"
+  find: "return vx * ux + vy * uy, -(hvx * ux + hvy * uy)"
+  replace: "return -(vx * ux + vy * uy), hvx * ux + hvy * uy"
   tests: [tests/test_metrics.py]
 - id: at-fault-without-the-creep-margin
   file: src/heightnav/core/metrics.py

@@ -1,7 +1,6 @@
 """The model store's manifest: every shipped model listed once, each entry true to its
 weights file and its test records."""
 
-import gzip
 import hashlib
 import json
 import subprocess
@@ -11,6 +10,7 @@ from pathlib import Path
 import pytest
 
 import heightnav.modelfile as modelfile
+from heightnav.eval.report import load_results
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,10 +36,7 @@ def test_an_entry_is_true_to_its_weights_and_its_test_records(name):
     assert e["seed"] == meta["config"].get("seed")
     for key in ("card", "run"):
         assert (ROOT / e[key]).exists(), f"{name}: {key} {e[key]} is missing"
-    records = ROOT / e["test"]["records"]
-    opener = gzip.open if records.suffix == ".gz" else open
-    with opener(records, "rt") as f:
-        data = json.load(f)
+    (data,) = load_results([ROOT / e["test"]["records"]])
     assert e["test"]["episodes"] == data["episodes_per_scenario"]
     assert e["test"]["success"] == {sc: round(s["success_rate"], 4)
                                     for sc, s in data["scenarios"].items()}

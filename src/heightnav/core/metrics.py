@@ -25,7 +25,8 @@ AT_FAULT_SPEED = 0.05
 """m/s: a collision with a person is the robot's (``at_fault_collision_rate``) when the
 robot moved toward them faster than this at contact (its velocity along the line between
 the centres, ``contact_robot_speed``); otherwise it was hit while standing, creeping or
-moving away (``hit_collision_rate``). Wheel noise moves a standing robot by ~0.005 m/s."""
+moving away (``hit_collision_rate``). A robot that stands still, moved by wheel noise
+alone, had at most 0.015 m/s at 1,610 contacts (docs/metrics.md)."""
 
 
 def at_fault(record: dict[str, Any]) -> bool | None:

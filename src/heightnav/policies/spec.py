@@ -140,6 +140,7 @@ def network_from_checkpoint(data: dict[str, Any], path: str | Path = "<memory>"
                             ) -> tuple[Any, ScenarioConfig]:
     """The torch network (eval mode) and scenario of a loaded checkpoint's contents."""
     from ..core.checkpoint import CheckpointError
+    from ..sim.world import compile_world
     from . import make
 
     name = f"checkpoint {str(path)!r}"
@@ -154,8 +155,8 @@ def network_from_checkpoint(data: dict[str, Any], path: str | Path = "<memory>"
     if not isinstance(kwargs, dict) or not isinstance(data["model"], dict):
         raise CheckpointError(f"{name}: config.policy_kwargs and model must be mappings")
     try:
-        scenario = ScenarioConfig.from_dict(data["scenario"])
-        net = make(cfg["policy"], scenario=scenario, **kwargs)
+        scenario = ScenarioConfig.from_dict(data["scenario"])  # validated here
+        net = make(cfg["policy"], scenario=compile_world(scenario), **kwargs)
     except (TypeError, ValueError, KeyError) as err:
         # a network the stored settings cannot build (renamed argument, other version)
         raise CheckpointError(f"{name}: its network {cfg['policy']!r} with "

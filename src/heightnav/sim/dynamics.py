@@ -60,26 +60,18 @@ R_GOAL, R_COLLISION, R_DISCOMFORT, R_PROGRESS, R_SPIN, R_TIME, R_REVERSE = range
 
 
 @leaf
-def contact_speeds(pos, vel, active, H, rx, ry, vx, vy, reach):
-    """At a collision with a person: how fast the robot (velocity vx, vy) moved toward
-    them and they toward the robot, along the line between the centres (m/s), for the
-    deepest contact; (0, 0) if no active person is within ``reach`` of the robot's
-    centre. The metrics tell a robot that drove into somebody from one that was hit."""
-    best, k = 0.0, -1
-    for i in range(H):
-        if active[i]:
-            d = math.sqrt((pos[i, 0] - rx) ** 2 + (pos[i, 1] - ry) ** 2) - reach
-            if d <= best:
-                best, k = d, i
-    if k < 0:
-        return 0.0, 0.0
-    dx = pos[k, 0] - rx
-    dy = pos[k, 1] - ry
+def contact_speeds(px, py, hvx, hvy, rx, ry, vx, vy):
+    """At a collision with the person at (px, py) moving at (hvx, hvy): how fast the
+    robot (at rx, ry, velocity vx, vy) moved toward them and they toward the robot,
+    along the line between the centres (m/s). The metrics tell a robot that drove into
+    somebody from one that was hit."""
+    dx = px - rx
+    dy = py - ry
     n = math.sqrt(dx * dx + dy * dy)
     if n < 1e-12:
         return 0.0, 0.0
     ux, uy = dx / n, dy / n
-    return vx * ux + vy * uy, -(vel[k, 0] * ux + vel[k, 1] * uy)
+    return vx * ux + vy * uy, -(hvx * ux + hvy * uy)
 
 
 @njit(cache=True, inline="always")
@@ -263,10 +255,12 @@ def _advance(S, P, L, R, robot_move, new_vel, rewards, terminated, truncated):
         rx = S.pos[b, H, 0]
         ry = S.pos[b, H, 1]
         d_human = np.inf
+        nearest = -1  # the human of d_human (the deepest contact on a collision)
         for i in range(H):
             if S.active[b, i]:
                 d = math.sqrt((S.pos[b, i, 0] - rx) ** 2 + (S.pos[b, i, 1] - ry) ** 2) - hr - rr
-                d_human = min(d_human, d)
+                if d < d_human:
+                    d_human, nearest = d, i
         d_obst = obstacle_distance(rx, ry, S.rects[b], S.n_rects[b]) - rr
         d_wall = wall_distance(rx, ry, P.half) - rr
         gx = S.goal[b, H, 0] - rx
@@ -293,8 +287,9 @@ def _advance(S, P, L, R, robot_move, new_vel, rewards, terminated, truncated):
             if d_human <= 0.0:
                 outcome = COLLISION_HUMAN
                 robot_speed, human_speed = contact_speeds(
-                    S.pos[b], S.vel[b], S.active[b], H, rx, ry, robot_move[b, 0] / dt,
-                    robot_move[b, 1] / dt, hr + rr)
+                    S.pos[b, nearest, 0], S.pos[b, nearest, 1], S.vel[b, nearest, 0],
+                    S.vel[b, nearest, 1], rx, ry, robot_move[b, 0] / dt,
+                    robot_move[b, 1] / dt)
                 S.social[b, SO_CONTACT_ROBOT] = robot_speed
                 S.social[b, SO_CONTACT_HUMAN] = human_speed
             elif d_obst <= 0.0:

@@ -60,10 +60,6 @@ class World:
     """Padded size of the obstacle-circle observation."""
 
     @property
-    def name(self) -> str:
-        return self.cfg.name
-
-    @property
     def arena_half(self) -> float:
         """Half side of the square arena (m): walls at +- this."""
         return self.params.half
