@@ -342,3 +342,38 @@
   find: "return float(record[\"contact_robot_speed\"]) > AT_FAULT_SPEED"
   replace: "return float(record[\"contact_robot_speed\"]) > 0.0"
   tests: [tests/test_metrics.py]
+- id: fused-believes-every-scan-return
+  file: src/heightnav/sim/sensors.py
+  find: "                                            and d < map_ranges[k] - P.fused_tolerance):"
+  replace: "                                            ):"
+  tests: [tests/test_drift.py]
+- id: lidar-keeps-the-detected-people
+  file: src/heightnav/sim/sensors.py
+  find: "        if hit[k] >= 0 and detected[b, hit[k]]:"
+  replace: "        if False:"
+  tests: [tests/test_drift.py]
+- id: moved-obstacle-ignores-the-placed-ones
+  file: src/heightnav/sim/placement.py
+  find: "            for j in range(out):\n                if not _rects_separated(S.rects[b, j], cand, _CLEAR):"
+  replace: "            for j in range(0):\n                if not _rects_separated(S.rects[b, j], cand, _CLEAR):"
+  tests: [tests/test_drift.py]
+- id: robot-start-free-in-the-world-only
+  file: src/heightnav/sim/placement.py
+  find: "    return not P.drift or obstacle_distance(x, y, S.map_rects[b],"
+  replace: "    return True or obstacle_distance(x, y, S.map_rects[b],"
+  tests: [tests/test_drift.py]
+- id: obstacle-vertices-of-the-world
+  file: src/heightnav/sim/sensors.py
+  find: "            x, y = rect_corner(S.map_rects[b, k], m)"
+  replace: "            x, y = rect_corner(S.rects[b, k], m)"
+  tests: [tests/test_drift.py]
+- id: astar-plans-on-the-world
+  file: src/heightnav/policies/astar.py
+  find: "res = self.grid.plan(s.map_rects[b], int(s.n_map_rects[b]), tuple(robot),"
+  replace: "res = self.grid.plan(s.rects[b], int(s.n_rects[b]), tuple(robot),"
+  tests: [tests/test_drift.py]
+- id: drift-moves-the-map-too
+  file: src/heightnav/sim/placement.py
+  find: "    S.map_rects[b, :n] = S.rects[b, :n]\n    S.n_map_rects[b] = n\n    first = 0"
+  replace: "    first = 0"
+  tests: [tests/test_drift.py]

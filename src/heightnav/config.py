@@ -64,6 +64,8 @@ class SocialForceConfig:
 
 REPLAY_PATHS = ("across", "along", "any")
 """``humans.replay.robot_path`` values, in the order of ``sim.replay.PATH_*``."""
+POINT_CLOUD_SOURCES = ("map", "lidar", "fused")
+"""``sensors.point_cloud_source`` values (the kernels take the index)."""
 
 
 @dataclass
@@ -330,6 +332,19 @@ class SensorConfig:
     """Cells per side of the occupancy grid."""
     grid_resolution: float = 0.25
     """Cell side of the occupancy grid (m)."""
+    point_cloud_source: str = "map"
+    """What ``point_cloud`` holds. 'map': rays cast on the robot's map (the paper's
+    "artificial" point cloud). 'lidar': rays cast on the true world with the people in
+    it, as a 2D LiDAR returns them (``lidar_range_noise_std``, ``lidar_dropout``), the
+    returns on detected people removed (read ``ray_range``, as the ROS node's scan filter
+    does). 'fused': per ray the map's range, or the scan's where the scan returns
+    something more than ``fused_tolerance`` closer (an obstacle the map lacks)."""
+    lidar_range_noise_std: float = 0.0
+    """Gaussian noise on every LiDAR return of the 'lidar' and 'fused' sources (m)."""
+    lidar_dropout: float = 0.0
+    """Probability that a ray of the 'lidar' and 'fused' sources returns nothing."""
+    fused_tolerance: float = 0.1
+    """'fused': how much closer than the map a scan return must be to be believed (m)."""
 
 
 @dataclass
@@ -384,6 +399,42 @@ class MapConfig:
 
 
 @dataclass
+class DriftConfig:
+    """How the true world differs from the robot's map, drawn per episode (all zero: they
+    are the same, as in the paper). Collisions, people and LiDAR use the world; the map
+    point cloud, the obstacle observations and the planners use the map."""
+
+    moved_fraction: float = 0.0
+    """Each drifting obstacle is moved in the world (not in the map) with this
+    probability."""
+    move_distance: float = 0.5
+    """How far a moved obstacle's centre goes (m), in a uniformly drawn direction."""
+    rotation: float = 0.0
+    """A moved obstacle also turns by up to +- this (deg, uniform)."""
+    removed_fraction: float = 0.0
+    """Each drifting obstacle not moved is removed from the world, but kept in the map,
+    with this probability (``moved_fraction + removed_fraction <= 1``)."""
+    unmapped_count: int = 0
+    """Obstacles in the world that the map lacks (a chair, a cart)."""
+    unmapped_size: list[float] = field(default_factory=lambda: [0.4, 0.8])
+    """[min, max] of an unmapped obstacle's width and length (m), uniform."""
+    unmapped_placement: str = "random"
+    """'random': anywhere free in the arena; 'path': across the straight line from the
+    robot's start to its goal, 30-70% of the way along it."""
+    map_obstacles: bool = False
+    """Let the map file's rectangles drift too (a map scenario's walls and furniture
+    alike); otherwise only the randomly placed obstacles drift."""
+    max_tries: int = 20
+    """Tries per moved or unmapped obstacle; after them a moved one stays where the map
+    has it and an unmapped one is left out (both counted as fallbacks)."""
+
+    @property
+    def enabled(self) -> bool:
+        """The world and the map can differ."""
+        return self.moved_fraction > 0 or self.removed_fraction > 0 or self.unmapped_count > 0
+
+
+@dataclass
 class ScenarioConfig:
     name: str = "train"
     """Name of the scenario."""
@@ -394,6 +445,7 @@ class ScenarioConfig:
     sensors: SensorConfig = field(default_factory=SensorConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     map: MapConfig = field(default_factory=MapConfig)
+    drift: DriftConfig = field(default_factory=DriftConfig)
     robot_model: str = ""
     """A robot preset (see ``ROBOT_MODELS``): its values fill every field the scenario and
     the overrides leave unset. '' : none (the fields as written; the defaults are the
@@ -442,8 +494,15 @@ def human_capacity(cfg: ScenarioConfig, replay: Any) -> int:
 
 
 def max_obstacles(cfg: ScenarioConfig, layout: Any) -> int:
-    """Rectangles an episode can hold: the map's (``layout``) plus the random ones."""
+    """Rectangles the robot's map of an episode can hold: the map file's (``layout``)
+    plus the random ones."""
     return len(layout.rects) + cfg.obstacles.count_max
+
+
+def max_world_obstacles(cfg: ScenarioConfig, layout: Any) -> int:
+    """Rectangles the true world of an episode can hold: the map's plus the unmapped
+    ones (``drift.unmapped_count``)."""
+    return max_obstacles(cfg, layout) + cfg.drift.unmapped_count
 
 
 def max_obstacle_circles(cfg: ScenarioConfig, layout: Any) -> int:
@@ -824,6 +883,7 @@ def _validate(cfg: ScenarioConfig) -> None:
            "must be in (0, 360]")
     _check(s.num_rays >= 1, "sensors.num_rays", s.num_rays, "must be >= 1")
     _check(s.grid_size >= 1, "sensors.grid_size", s.grid_size, "must be >= 1")
+    _validate_sensing_and_drift(cfg)
 
     if cfg.map.file:
         _validate_map(cfg)
@@ -857,6 +917,37 @@ def _validate(cfg: ScenarioConfig) -> None:
     _check(human_capacity(cfg, scenario_replay(cfg)) * body < 0.25 * w.arena_size**2,
            "humans.count_max", h.count_max,
            f"more humans than can be placed in a {w.arena_size} m arena")
+
+
+def _validate_sensing_and_drift(cfg: ScenarioConfig) -> None:
+    s, d = cfg.sensors, cfg.drift
+    _check(s.point_cloud_source in POINT_CLOUD_SOURCES, "sensors.point_cloud_source",
+           s.point_cloud_source, f"must be one of {', '.join(POINT_CLOUD_SOURCES)}")
+    _check(math.isfinite(s.lidar_range_noise_std) and s.lidar_range_noise_std >= 0,
+           "sensors.lidar_range_noise_std", s.lidar_range_noise_std, "must be >= 0")
+    _check(0.0 <= s.lidar_dropout <= 1.0, "sensors.lidar_dropout", s.lidar_dropout,
+           "must be in [0, 1]")
+    _check(math.isfinite(s.fused_tolerance) and s.fused_tolerance >= 0,
+           "sensors.fused_tolerance", s.fused_tolerance, "must be >= 0")
+    for key in ("moved_fraction", "removed_fraction"):
+        _check(0.0 <= getattr(d, key) <= 1.0, f"drift.{key}", getattr(d, key),
+               "must be in [0, 1]")
+    _check(d.moved_fraction + d.removed_fraction <= 1.0, "drift.removed_fraction",
+           d.removed_fraction, f"with drift.moved_fraction={d.moved_fraction} the two "
+           f"probabilities add up to more than 1")
+    half = cfg.world.arena_size / 2
+    _check(math.isfinite(d.move_distance) and 0.0 <= d.move_distance < half,
+           "drift.move_distance", d.move_distance, f"must be in [0, {half}) m (half the arena)")
+    _check(math.isfinite(d.rotation) and 0.0 <= d.rotation <= 180.0, "drift.rotation",
+           d.rotation, "must be in [0, 180] deg")
+    _check(0 <= d.unmapped_count <= 1000, "drift.unmapped_count", d.unmapped_count,
+           "must be in [0, 1000]")
+    _check(len(d.unmapped_size) == 2 and 0 < d.unmapped_size[0] <= d.unmapped_size[1]
+           < cfg.world.arena_size, "drift.unmapped_size", d.unmapped_size,
+           "expected [min, max] with 0 < min <= max < world.arena_size")
+    _check(d.unmapped_placement in ("random", "path"), "drift.unmapped_placement",
+           d.unmapped_placement, "must be 'random' or 'path'")
+    _check(d.max_tries >= 1, "drift.max_tries", d.max_tries, "must be >= 1")
 
 
 def replay_window(n_rows: int, window: list[float], max_steps: int) -> tuple[int, int]:

@@ -15,9 +15,10 @@ from .controller import Controller
 
 
 def world_of(env: Any, b: int = 0) -> dict[str, Any]:
-    """The static map of env b as JSON-able data (rectangles + arena), for the node."""
+    """The robot's static map of env b as JSON-able data (rectangles + arena), for the
+    node."""
     s = env.state
-    return {"rects": s.rects[b, :s.n_rects[b]].tolist(),
+    return {"rects": s.map_rects[b, :s.n_map_rects[b]].tolist(),
             "arena_half": env.world.arena_half}
 
 

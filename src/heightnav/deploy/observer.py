@@ -104,8 +104,9 @@ class DeployObserver:
         self.params = self.world.params
         self.state = allocate_state(self.world, 1)
         s = self.state
-        s.rects[0, :len(rects)] = rects
-        s.n_rects[0] = len(rects)
+        for arr, count in ((s.rects, s.n_rects), (s.map_rects, s.n_map_rects)):
+            arr[0, :len(rects)] = rects  # the map is the robot's world here
+            count[0] = len(rects)
         build_static(s, self.params, 0)
         self.table = ray_table(cfg.sensors.num_rays)
         self.tracker = HumanTracker()

@@ -266,7 +266,8 @@ class AStarPurePursuit:
         if cached is None or cached[0] != key:
             robot = s.pos[b, -1]
             goal = s.goal[b, -1]
-            res = self.grid.plan(s.rects[b], int(s.n_rects[b]), tuple(robot), tuple(goal))
+            res = self.grid.plan(s.map_rects[b], int(s.n_map_rects[b]), tuple(robot),
+                                 tuple(goal))
             pts = res.points if res.found else np.stack([robot, goal])
             self._paths[b] = (key, pts)
         return self._paths[b][1]

@@ -242,8 +242,8 @@ class ORCAPlanner(_Planner):
         ignore = np.zeros((b, m + 1, m + 1), np.bool_)
         s = self.env.state
         out = np.zeros((b, m + 1, 2))
-        orca_batch(pos, vel, pref, radius, speed, active, compute, ignore, s.verts, s.nxt, s.prv,
-                   s.vdir, s.convex, s.n_verts, self.dt, self.neighbor_dist, self.max_neighbors,
+        orca_batch(pos, vel, pref, radius, speed, active, compute, ignore, s.map_verts,
+                   s.map_nxt, s.map_prv, s.map_vdir, s.map_convex, s.n_map_verts, self.dt, self.neighbor_dist, self.max_neighbors,
                    self.time_horizon, self.time_horizon_obst, out)
         return holonomic_to_unicycle(out[:, 0, 0].copy(), out[:, 0, 1].copy(), th, self.v_max,
                                      self.w_max, self.turn_time, False)
@@ -343,7 +343,7 @@ class SocialForce(_Planner):
         vx, vy = np.empty(n), np.empty(n)
         s = self.env.state
         _social_force(px, py, gx, gy, th, v, obs["humans"].astype(np.float64),
-                      obs["human_mask"], s.rects, s.n_rects, self.half, self.robot_radius,
+                      obs["human_mask"], s.map_rects, s.n_map_rects, self.half, self.robot_radius,
                       self.human_radius, self.v_max, *self.params, self.dt, vx, vy)
         return holonomic_to_unicycle(vx, vy, th, self.v_max, self.w_max, self.turn_time, False)
 

@@ -179,13 +179,13 @@ class DWAReference:
         per_rect = 4 * (math.ceil(longest / r.radius) + 2)
         per_human = int(2 * math.pi / math.acos(1 - r.radius**2 / (2 * cfg.humans.radius**2)))
         walls = 4 * (math.ceil(2 * world.arena_half / r.radius) + 2)
-        self._points = np.zeros((s.rects.shape[1] * per_rect + s.pos.shape[1] * (per_human + 2)
+        self._points = np.zeros((s.map_rects.shape[1] * per_rect + s.pos.shape[1] * (per_human + 2)
                                  + walls, 2))
 
     def __call__(self, obs: dict) -> np.ndarray:
         s = self.env.state
         out = np.empty(s.pos.shape[0], np.int64)
-        _dwa_reference(s.pos, s.active, s.rects, s.n_rects, s.theta,
+        _dwa_reference(s.pos, s.active, s.map_rects, s.n_map_rects, s.theta,
                        np.ascontiguousarray(s.exec_vw[:, 0]),
                        np.ascontiguousarray(s.exec_vw[:, 1]), s.goal[:, -1].copy(),
                        *self.limits, *self.params, self._points, out)
@@ -250,11 +250,11 @@ class ORCAReference:
         ignore = np.zeros((b, agents, agents), np.bool_)
         out = np.zeros((b, agents, 2))
         max_neighbors = max(1, int(s.active[:, :h].sum(1).max()))
-        # the arena polygon is the last 4 vertices (world._build_edges): the reference's
-        # ORCA sees the obstacle rectangles only
-        n_verts = s.n_verts - 4
-        orca_batch(pos, vel, pref, radius, speed, active, compute, ignore, s.verts, s.nxt,
-                   s.prv, s.vdir, s.convex, n_verts, cfg.world.time_step, self.params[0],
+        # the arena polygon is the last 4 vertices (placement._build_polygons): the
+        # reference's ORCA sees the obstacle rectangles (of the robot's map) only
+        n_verts = s.n_map_verts - 4
+        orca_batch(pos, vel, pref, radius, speed, active, compute, ignore, s.map_verts,
+                   s.map_nxt, s.map_prv, s.map_vdir, s.map_convex, n_verts, cfg.world.time_step, self.params[0],
                    max_neighbors, self.params[1], self.params[2], out)
         actions = np.empty(b, np.int64)
         _discretise(out[:, 0, 0].copy(), out[:, 0, 1].copy(), s.theta, s.v, s.w,

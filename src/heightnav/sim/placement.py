@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .geometry import obstacle_distance, segment_hits_rect
+from .geometry import obstacle_distance, rect_signed_distance, segment_hits_rect
 from .jit import leaf
 from .orca import _add_polygon
 from .replay import place_robot_replay
@@ -21,7 +21,8 @@ from .rng import normal, randint, uniform, uniform_range
 from .state import SO_D0, SO_HEAD0, SO_THETA
 
 # fallback columns (see state.FALLBACK_NAMES)
-FB_GAP, FB_OBST_DROP, FB_RULE, FB_ROBOT, FB_HUMAN_DROP, FB_GOAL = range(6)
+(FB_GAP, FB_OBST_DROP, FB_RULE, FB_ROBOT, FB_HUMAN_DROP, FB_GOAL, FB_DRIFT,
+ FB_UNMAPPED) = range(8)
 _CLEAR = 0.05  # free margin kept around bodies at placement (m)
 
 
@@ -100,7 +101,7 @@ def _place_obstacles(S, P, L, b):
 def rect_corner(rect, m):
     """Corner ``m`` (0-3) of a rectangle ``[cx, cy, half width, half length, angle]``,
     counter-clockwise from (-half width, -half length) of its own frame: the one corner
-    order of the polygons (``_build_edges``) and the obstacle-vertex sensor."""
+    order of the polygons (``_build_polygons``) and the obstacle-vertex sensor."""
     cx, cy, hw, hh, ang = rect[0], rect[1], rect[2], rect[3], rect[4]
     lx = -hw if m == 0 or m == 3 else hw
     ly = -hh if m < 2 else hh
@@ -110,22 +111,20 @@ def rect_corner(rect, m):
 
 
 @njit(cache=True)
-def _build_edges(S, P, b):
-    """Obstacle polygons for ORCA and rays: rectangles CCW, then the arena CW."""
+def _build_polygons(rects, n_rects, verts, nxt, prv, vdir, convex, half):
+    """Obstacle polygons for ORCA and rays: rectangles CCW, then the arena CW; returns
+    the vertex count."""
     poly = np.empty((4, 2))
     count = 0
-    for k in range(S.n_rects[b]):
+    for k in range(n_rects):
         for m in range(4):
-            poly[m, 0], poly[m, 1] = rect_corner(S.rects[b, k], m)
-        count = _add_polygon(poly, S.verts[b], S.nxt[b], S.prv[b], S.vdir[b], S.convex[b],
-                             count)
-    h = P.half
-    poly[0, 0], poly[0, 1] = -h, -h
-    poly[1, 0], poly[1, 1] = -h, h
-    poly[2, 0], poly[2, 1] = h, h
-    poly[3, 0], poly[3, 1] = h, -h
-    count = _add_polygon(poly, S.verts[b], S.nxt[b], S.prv[b], S.vdir[b], S.convex[b], count)
-    S.n_verts[b] = count
+            poly[m, 0], poly[m, 1] = rect_corner(rects[k], m)
+        count = _add_polygon(poly, verts, nxt, prv, vdir, convex, count)
+    poly[0, 0], poly[0, 1] = -half, -half
+    poly[1, 0], poly[1, 1] = -half, half
+    poly[2, 0], poly[2, 1] = half, half
+    poly[3, 0], poly[3, 1] = half, -half
+    return _add_polygon(poly, verts, nxt, prv, vdir, convex, count)
 
 
 @leaf
@@ -134,33 +133,155 @@ def _build_circles(S, P, b):
     episode, so a step only shifts them to the robot (sensors._obstacle_circles)."""
     n = 0
     cap = S.circle_world.shape[1]
-    for k in range(S.n_rects[b]):
-        base = 4 * k  # rectangle k owns vertices 4k..4k+3 (_build_edges)
+    verts = S.map_verts[b]
+    for k in range(S.n_map_rects[b]):
+        base = 4 * k  # rectangle k owns vertices 4k..4k+3 (_build_polygons)
         for m in range(4):
             e = base + m
-            j = S.nxt[b, e]
-            ax = S.verts[b, e, 0]
-            ay = S.verts[b, e, 1]
-            length = math.sqrt((S.verts[b, j, 0] - ax) ** 2 + (S.verts[b, j, 1] - ay) ** 2)
+            j = S.map_nxt[b, e]
+            ax = verts[e, 0]
+            ay = verts[e, 1]
+            length = math.sqrt((verts[j, 0] - ax) ** 2 + (verts[j, 1] - ay) ** 2)
             count = max(1, int(math.ceil(length / P.circle_spacing)))
             for c in range(count):
                 if n >= cap:
                     S.n_circle_world[b] = n
                     return
                 t = c / count
-                S.circle_world[b, n, 0] = ax + t * (S.verts[b, j, 0] - ax)
-                S.circle_world[b, n, 1] = ay + t * (S.verts[b, j, 1] - ay)
+                S.circle_world[b, n, 0] = ax + t * (verts[j, 0] - ax)
+                S.circle_world[b, n, 1] = ay + t * (verts[j, 1] - ay)
                 n += 1
     S.n_circle_world[b] = n
 
 
 @njit(cache=True)
 def build_static(S, P, b):
-    """Everything derived from env b's rectangles: ORCA/ray polygons, obstacle circles.
-    Call it after changing ``S.rects`` / ``S.n_rects`` by hand."""
-    _build_edges(S, P, b)
+    """Everything derived from env b's rectangles: the world's ORCA/ray polygons, the
+    robot's map (a copy of the world, or without drift, or built from ``S.map_rects``
+    under drift) and its obstacle circles. Call it after changing ``S.rects`` /
+    ``S.n_rects`` (under drift: or ``S.map_rects``) by hand."""
+    S.n_verts[b] = _build_polygons(S.rects[b], S.n_rects[b], S.verts[b], S.nxt[b],
+                                   S.prv[b], S.vdir[b], S.convex[b], P.half)
+    if P.drift:
+        S.n_map_verts[b] = _build_polygons(S.map_rects[b], S.n_map_rects[b], S.map_verts[b],
+                                           S.map_nxt[b], S.map_prv[b], S.map_vdir[b],
+                                           S.map_convex[b], P.half)
+    else:
+        n = S.n_rects[b]
+        S.map_rects[b, :n] = S.rects[b, :n]
+        S.n_map_rects[b] = n
+        nv = S.n_verts[b]
+        S.map_verts[b, :nv] = S.verts[b, :nv]
+        S.map_nxt[b, :nv] = S.nxt[b, :nv]
+        S.map_prv[b, :nv] = S.prv[b, :nv]
+        S.map_vdir[b, :nv] = S.vdir[b, :nv]
+        S.map_convex[b, :nv] = S.convex[b, :nv]
+        S.n_map_verts[b] = nv
     if S.circle_world.shape[1] > 0:
         _build_circles(S, P, b)
+
+
+@njit(cache=True)
+def _drift_obstacles(S, P, L, b):
+    """The map keeps the obstacles as placed; in the world each drifting one (the random
+    ones; the map file's too with ``drift.map_obstacles``) is moved, removed or kept. A
+    moved one keeps ``_CLEAR`` from every other obstacle and its centre inside the arena
+    (else it stays put, counted)."""
+    rng = S.rng
+    n = S.n_rects[b]
+    S.map_rects[b, :n] = S.rects[b, :n]
+    S.n_map_rects[b] = n
+    first = 0 if P.drift_map_rects else L.rects.shape[0]
+    out = first  # the world's rectangles, compacted in place (out <= k)
+    cand = np.zeros(5)
+    for k in range(first, n):
+        u = uniform(rng, b)
+        if u >= P.drift_moved + P.drift_removed:
+            S.rects[b, out] = S.map_rects[b, k]
+            out += 1
+            continue
+        if u >= P.drift_moved:
+            continue  # removed from the world, still in the map
+        moved = False
+        for _t in range(P.drift_tries):
+            ang = uniform_range(rng, b, -math.pi, math.pi)
+            cand[:] = S.map_rects[b, k]
+            cand[0] += P.drift_distance * math.cos(ang)
+            cand[1] += P.drift_distance * math.sin(ang)
+            if P.drift_rotation > 0.0:
+                cand[4] += uniform_range(rng, b, -P.drift_rotation, P.drift_rotation)
+            if abs(cand[0]) >= P.half or abs(cand[1]) >= P.half:
+                continue
+            # clear of the world's final rectangles so far and of those still to come
+            moved = True
+            for j in range(out):
+                if not _rects_separated(S.rects[b, j], cand, _CLEAR):
+                    moved = False
+                    break
+            for j in range(k + 1, n):
+                if not moved:
+                    break
+                if not _rects_separated(S.map_rects[b, j], cand, _CLEAR):
+                    moved = False
+            if moved:
+                break
+        if moved:
+            S.rects[b, out] = cand
+        else:
+            S.rects[b, out] = S.map_rects[b, k]
+            S.fallbacks[b, FB_DRIFT] += 1
+        out += 1
+    S.n_rects[b] = out
+
+
+@njit(cache=True)
+def _place_unmapped(S, P, b):
+    """Obstacles the map lacks, added to the world after the robot's start and goal are
+    drawn: anywhere free, or across the start-goal line (``drift.unmapped_placement``);
+    clear of the other obstacles, and of the start and the goal as the robot placement
+    keeps them (else left out, counted)."""
+    rng = S.rng
+    H = S.pos.shape[1] - 1
+    sx, sy = S.pos[b, H, 0], S.pos[b, H, 1]
+    gx, gy = S.goal[b, H, 0], S.goal[b, H, 1]
+    keep = P.robot_radius + 0.25 + _CLEAR
+    cand = np.zeros(5)
+    for _j in range(P.drift_unmapped):
+        placed = False
+        for _t in range(P.drift_tries):
+            wdt = uniform_range(rng, b, P.drift_size_min, P.drift_size_max)
+            lng = uniform_range(rng, b, P.drift_size_min, P.drift_size_max)
+            if P.drift_on_path:
+                f = uniform_range(rng, b, 0.3, 0.7)
+                cand[0] = sx + f * (gx - sx)
+                cand[1] = sy + f * (gy - sy)
+                ang = math.atan2(gy - sy, gx - sx)
+            else:
+                ang = uniform_range(rng, b, 0.0, math.pi)
+                ext = 0.5 * math.sqrt(wdt * wdt + lng * lng)
+                if ext >= P.half:
+                    continue
+                cand[0] = uniform_range(rng, b, -P.half + ext, P.half - ext)
+                cand[1] = uniform_range(rng, b, -P.half + ext, P.half - ext)
+            cand[2] = wdt / 2
+            cand[3] = lng / 2
+            cand[4] = ang
+            if (rect_signed_distance(sx, sy, cand[0], cand[1], cand[2], cand[3], cand[4])
+                    <= keep or rect_signed_distance(gx, gy, cand[0], cand[1], cand[2],
+                                                    cand[3], cand[4]) <= keep):
+                continue
+            placed = True
+            for j in range(S.n_rects[b]):
+                if not _rects_separated(S.rects[b, j], cand, _CLEAR):
+                    placed = False
+                    break
+            if placed:
+                break
+        if placed:
+            S.rects[b, S.n_rects[b]] = cand
+            S.n_rects[b] += 1
+        else:
+            S.fallbacks[b, FB_UNMAPPED] += 1
 
 
 @leaf
@@ -169,6 +290,16 @@ def is_free(S, P, b, x, y, radius):
     if abs(x) > P.half - radius - _CLEAR or abs(y) > P.half - radius - _CLEAR:
         return False
     return obstacle_distance(x, y, S.rects[b], S.n_rects[b]) > radius + _CLEAR
+
+
+@leaf
+def _free_for_robot(S, P, b, x, y, radius):
+    """:func:`is_free` in the world and, under drift, in the robot's map too (the robot
+    is given a start and a goal its map holds free)."""
+    if not is_free(S, P, b, x, y, radius):
+        return False
+    return not P.drift or obstacle_distance(x, y, S.map_rects[b],
+                                            S.n_map_rects[b]) > radius + _CLEAR
 
 
 @leaf
@@ -201,7 +332,7 @@ def _place_robot(S, P, L, b):
         else:
             x0 = uniform_range(rng, b, -lim, lim)
             y0 = uniform_range(rng, b, -lim, lim)
-        if not is_free(S, P, b, x0, y0, rr + 0.25):
+        if not _free_for_robot(S, P, b, x0, y0, rr + 0.25):
             continue
         if L.robot_goal.shape[0] > 0:
             x1, y1 = _in_region(S, b, L.robot_goal, lim)
@@ -220,7 +351,7 @@ def _place_robot(S, P, L, b):
             ang = uniform_range(rng, b, -math.pi, math.pi)
             x1 = x0 + dist * math.cos(ang)
             y1 = y0 + dist * math.sin(ang)
-        if not is_free(S, P, b, x1, y1, rr + 0.25):
+        if not _free_for_robot(S, P, b, x1, y1, rr + 0.25):
             continue
         crossed = 0
         if P.min_crossed > 0:
@@ -422,12 +553,18 @@ def reset_envs(S, P, L, R, mask, seeds, seed_rng):
         S.rects[b] = 0.0
         S.fallbacks[b] = 0
         _place_obstacles(S, P, L, b)
+        if P.drift:
+            _drift_obstacles(S, P, L, b)
         build_static(S, P, b)
         if P.replay:
             S.step[b] = 0
             place_robot_replay(S, P, R, b)
         else:
             _place_robot(S, P, L, b)
+        if P.drift_unmapped > 0:
+            _place_unmapped(S, P, b)
+            build_static(S, P, b)
+        if not P.replay:
             _place_humans(S, P, L, b)
         # the robot as an ORCA agent, seen by reactive humans only
         S.active[b, H] = True

@@ -6,9 +6,10 @@ Keys (shapes per env; all float32 except masks, which are bool):
     ``[px, py, gx, gy, theta, v, w]``: robot position, goal, heading (world frame,
     radians in (-pi, pi]) and commanded velocities (m/s, rad/s).
 ``point_cloud`` (R,)
-    Ranges of R rays against static obstacles and walls only (the "artificial" point
-    cloud); ray k points at ``theta + k * 2pi/R`` (robot frame, counter-clockwise from
-    the heading). Misses read ``ray_range``.
+    Ranges of R rays against the robot's map of the static obstacles and walls (the
+    "artificial" point cloud), or with ``sensors.point_cloud_source`` the LiDAR's or the
+    fused ranges; ray k points at ``theta + k * 2pi/R`` (robot frame, counter-clockwise
+    from the heading). Misses read ``ray_range``.
 ``humans`` (M, 4)
     Detected humans ``[px_i - px, py_i - py, vx_i, vy_i]`` (world frame), nearest first,
     at most M (``sensors.max_humans``: the farther detected ones are left out); rows past
@@ -17,7 +18,7 @@ Keys (shapes per env; all float32 except masks, which are bool):
     True for a detected human. No dummy human, no fill value: use the mask.
 
 Optional keys (computed only when enabled in ``sensors``):
-``lidar`` (R,) the same rays including humans; ``obstacle_circles`` (C, 2) and
+``lidar`` (R,) the same rays on the true world including humans; ``obstacle_circles`` (C, 2) and
 ``obstacle_circle_mask`` (C,): small circles of radius spacing/2 along obstacle edges,
 relative to the robot (world frame); ``obstacle_vertices`` (O, 8) and
 ``obstacle_vertex_mask`` (O,): each obstacle rectangle's 4 corners relative to the robot
@@ -37,7 +38,9 @@ from numba import njit
 from .geometry import cast_ray, obstacle_distance, scan_circles, scan_segments, wall_distance
 from .jit import leaf
 from .placement import observed_pose, rect_corner
-from .rng import normal
+from .rng import normal, uniform
+
+PC_MAP, PC_LIDAR, PC_FUSED = range(3)  # config.POINT_CLOUD_SOURCES
 
 
 @njit(cache=True)
@@ -54,13 +57,14 @@ def observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected,
     _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
              want_lidar, circles, circle_mask, edges, edge_mask, vertices, vertex_mask, grid,
              grid_res, np.empty(n_rays), np.empty(n_rays), np.empty(n_rays, np.int64),
-             np.zeros(H, np.bool_), np.empty(H), np.empty(H, np.int64))
+             np.zeros(H, np.bool_), np.empty(H), np.empty(H, np.int64), np.empty(n_rays),
+             np.empty(n_rays, np.int64))
 
 
 @leaf
 def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected, lidar,
              want_lidar, circles, circle_mask, edges, edge_mask, vertices, vertex_mask, grid,
-             grid_res, dist, full, hit, seen, order_d, order_i):
+             grid_res, dist, full, hit, seen, order_d, order_i, map_dist, map_hit):
     """:func:`observe` with its scratch arrays given (allocation-free, see ``jit.leaf``)."""
     n_env = S.pos.shape[0]
     H = S.pos.shape[1] - 1
@@ -78,16 +82,27 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
         robot[b, 5] = S.v[b]
         robot[b, 6] = S.w[b]
 
-        # static scan, then the same rays with humans for occlusion and the full lidar
+        # the world's static scan, then the same rays with humans for occlusion and the
+        # full lidar; the map's own scan only when it differs from the world (drift)
         dist[:] = P.ray_range
         hit[:] = -1
         free = (wall_distance(rx, ry, P.half) > 0.0
                 and obstacle_distance(rx, ry, S.rects[b], S.n_rects[b]) > 0.0)
         scan_segments(rx, ry, th, table, S.verts[b], S.nxt[b], S.n_verts[b], free, dist, hit)
+        plain = P.pc_source == PC_MAP and not P.drift  # the paper's point cloud
         for k in range(n_rays):
-            point_cloud[b, k] = dist[k]
+            if plain:
+                point_cloud[b, k] = dist[k]
             full[k] = dist[k]
         scan_circles(rx, ry, th, table, S.pos[b], hr, S.active[b], H, full, hit)
+        map_ranges = dist
+        if P.drift:
+            map_dist[:] = P.ray_range
+            free_m = (wall_distance(rx, ry, P.half) > 0.0
+                      and obstacle_distance(rx, ry, S.map_rects[b], S.n_map_rects[b]) > 0.0)
+            scan_segments(rx, ry, th, table, S.map_verts[b], S.map_nxt[b], S.n_map_verts[b],
+                          free_m, map_dist, map_hit)
+            map_ranges = map_dist
         if want_lidar:
             for k in range(n_rays):
                 lidar[b, k] = full[k]
@@ -145,18 +160,20 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
             else:
                 humans[b, k, :] = 0.0
                 human_mask[b, k] = False
+        if not plain:
+            _sourced_point_cloud(S, P, b, map_ranges, full, hit, detected, point_cloud[b])
 
         if circles.shape[1] > 0:
             _obstacle_circles(S, b, rx, ry, circles[b], circle_mask[b])
-        if edges.shape[1] > 0:
-            for e in range(S.n_verts[b]):
-                j = S.nxt[b, e]
-                edges[b, e, 0] = S.verts[b, e, 0] - rx
-                edges[b, e, 1] = S.verts[b, e, 1] - ry
-                edges[b, e, 2] = S.verts[b, j, 0] - rx
-                edges[b, e, 3] = S.verts[b, j, 1] - ry
+        if edges.shape[1] > 0:  # the robot's map, as every obstacle input
+            for e in range(S.n_map_verts[b]):
+                j = S.map_nxt[b, e]
+                edges[b, e, 0] = S.map_verts[b, e, 0] - rx
+                edges[b, e, 1] = S.map_verts[b, e, 1] - ry
+                edges[b, e, 2] = S.map_verts[b, j, 0] - rx
+                edges[b, e, 3] = S.map_verts[b, j, 1] - ry
                 edge_mask[b, e] = True
-            e = S.n_verts[b]  # padding: clear only what an earlier call filled
+            e = S.n_map_verts[b]  # padding: clear only what an earlier call filled
             while e < edges.shape[1] and edge_mask[b, e]:
                 edges[b, e, :] = 0.0
                 edge_mask[b, e] = False
@@ -165,6 +182,29 @@ def _observe(S, P, table, mask, robot, point_cloud, humans, human_mask, detected
             _obstacle_vertices(S, b, rx, ry, vertices[b], vertex_mask[b])
         if grid.shape[1] > 0:
             _human_grid(humans[b], human_mask[b], th, hr, grid_res, grid[b])
+
+
+@leaf
+def _sourced_point_cloud(S, P, b, map_ranges, full, hit, detected, out):
+    """The point cloud of the 'lidar' or 'fused' source, or of the map when it differs
+    from the world (``sensors.point_cloud_source``). ``full``: the world's rays with the
+    people in them, ``hit``: the person each ray hit first (-1: static or nothing)."""
+    for k in range(out.shape[0]):
+        if P.pc_source == PC_MAP:
+            out[k] = map_ranges[k]
+            continue
+        d = full[k]
+        if hit[k] >= 0 and detected[b, hit[k]]:
+            d = P.ray_range  # a detected person's return, removed as the scan filter does
+        elif P.lidar_dropout > 0.0 and uniform(S.rng, b) < P.lidar_dropout:
+            d = P.ray_range
+        elif P.lidar_noise > 0.0 and d < P.ray_range:
+            d = min(P.ray_range, max(0.0, d + P.lidar_noise * normal(S.rng, b)))
+        # fused: the scan only where it returns something clearly closer than the map
+        if P.pc_source == PC_FUSED and not (d < P.ray_range
+                                            and d < map_ranges[k] - P.fused_tolerance):
+            d = map_ranges[k]
+        out[k] = d
 
 
 @njit(cache=True, inline="always")
@@ -205,10 +245,10 @@ def _obstacle_circles(S, b, rx, ry, out, out_mask):
 def _obstacle_vertices(S, b, rx, ry, out, out_mask):
     """The 4 corners of every obstacle rectangle (not the walls) relative to the robot
     (world-frame axes), ``[x0, y0, ..., x3, y3]`` in ``world.rect_corner``'s order."""
-    n = S.n_rects[b]
+    n = S.n_map_rects[b]
     for k in range(n):
         for m in range(4):
-            x, y = rect_corner(S.rects[b, k], m)
+            x, y = rect_corner(S.map_rects[b, k], m)
             out[k, 2 * m] = x - rx
             out[k, 2 * m + 1] = y - ry
         out_mask[k] = True

@@ -15,7 +15,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..config import REPLAY_PATHS, ScenarioConfig
+from ..config import POINT_CLOUD_SOURCES, REPLAY_PATHS, ScenarioConfig
 
 # outcome codes of an episode (``State.outcome``)
 RUNNING, SUCCESS, COLLISION_HUMAN, COLLISION_OBSTACLE, COLLISION_WALL, TIMEOUT = range(6)
@@ -24,7 +24,8 @@ OUTCOME_NAMES = ("running", "success", "collision_human", "collision_obstacle",
 
 # fallbacks taken by world generation (``State.fallbacks`` columns)
 FALLBACK_NAMES = ("obstacle_gap_relaxed", "obstacles_dropped", "robot_rule_dropped",
-                  "robot_placement_failed", "humans_dropped", "human_goal_fallback")
+                  "robot_placement_failed", "humans_dropped", "human_goal_fallback",
+                  "drift_move_failed", "unmapped_dropped")
 
 # per-episode accumulators of the social / smoothness metrics (``State.social`` columns)
 SOCIAL_NAMES = ("intrusion_steps", "personal_space_steps", "jerk_sum", "jerk_count",
@@ -143,12 +144,30 @@ class Params(NamedTuple):
     replay_clearance: float
     replay_free_steps: int
     replay_keep: float
+    # the point cloud's source (sensors.point_cloud_source) and the LiDAR's imperfections
+    pc_source: int  # POINT_CLOUD_SOURCES index
+    lidar_noise: float
+    lidar_dropout: float
+    fused_tolerance: float
+    # map drift (drift.*): the world differs from the robot's map
+    drift: bool
+    drift_moved: float
+    drift_distance: float
+    drift_rotation: float  # radians
+    drift_removed: float
+    drift_unmapped: int
+    drift_size_min: float
+    drift_size_max: float
+    drift_on_path: bool
+    drift_map_rects: bool
+    drift_tries: int
 
 
 def make_params(cfg: ScenarioConfig, robot: Any) -> Params:
     """The kernels' settings of a validated scenario; ``robot``: its
     :class:`~heightnav.sim.world.RobotLimits` (the one form the limits take)."""
     h, o, r, s, w, rw = cfg.humans, cfg.obstacles, cfg.robot, cfg.sensors, cfg.world, cfg.reward
+    d = cfg.drift
     return Params(
         time_step=w.time_step, max_steps=w.max_steps, half=w.arena_size / 2,
         human_min=h.count_min, human_max=h.count_max, static_min=h.static_min,
@@ -201,6 +220,15 @@ def make_params(cfg: ScenarioConfig, robot: Any) -> Params:
         replay_offset=h.replay.path_offset, replay_clearance=h.replay.start_clearance,
         replay_free_steps=int(round(h.replay.start_free_time / w.time_step)),
         replay_keep=h.replay.keep_fraction,
+        pc_source=POINT_CLOUD_SOURCES.index(s.point_cloud_source),
+        lidar_noise=s.lidar_range_noise_std, lidar_dropout=s.lidar_dropout,
+        fused_tolerance=s.fused_tolerance,
+        drift=d.enabled, drift_moved=d.moved_fraction, drift_distance=d.move_distance,
+        drift_rotation=math.radians(d.rotation), drift_removed=d.removed_fraction,
+        drift_unmapped=d.unmapped_count, drift_size_min=float(d.unmapped_size[0]),
+        drift_size_max=float(d.unmapped_size[1]),
+        drift_on_path=d.unmapped_placement == "path", drift_map_rects=d.map_obstacles,
+        drift_tries=d.max_tries,
     )
 
 
@@ -225,7 +253,7 @@ class State(NamedTuple):
     cmd_hist: np.ndarray  # (B, D+1, 2) commands waiting for the command delay D
     pose_hist: np.ndarray  # (B, K+1, 3) recent robot poses for the observation delay K
     exec_vw: np.ndarray  # (B, 2) executed (v, w) of the last step (after the robot model)
-    # static geometry
+    # static geometry of the true world (collisions, people, LiDAR)
     rects: np.ndarray  # (B, O, 5) cx, cy, half_w, half_h, angle
     n_rects: np.ndarray  # (B,)
     verts: np.ndarray  # (B, V, 2)
@@ -234,6 +262,16 @@ class State(NamedTuple):
     vdir: np.ndarray  # (B, V, 2)
     convex: np.ndarray  # (B, V)
     n_verts: np.ndarray  # (B,)
+    # the robot's map of it (the map point cloud, the obstacle observations, the
+    # planners): the same geometry, except under drift (placement.build_static)
+    map_rects: np.ndarray  # (B, Om, 5)
+    n_map_rects: np.ndarray  # (B,)
+    map_verts: np.ndarray  # (B, Vm, 2)
+    map_nxt: np.ndarray  # (B, Vm)
+    map_prv: np.ndarray  # (B, Vm)
+    map_vdir: np.ndarray  # (B, Vm, 2)
+    map_convex: np.ndarray  # (B, Vm)
+    n_map_verts: np.ndarray  # (B,)
     # episode bookkeeping
     rng: np.ndarray  # (B,) uint64 stream
     seed: np.ndarray  # (B,) int64 episode seed
@@ -258,8 +296,10 @@ def allocate_state(world: Any, n_envs: int) -> State:
     cfg = world.cfg
     n_h = world.human_capacity
     n_a = n_h + 1
-    n_o = world.max_obstacles
+    n_o = world.max_world_obstacles
     n_v = 4 * n_o + 4
+    n_om = world.max_obstacles
+    n_vm = 4 * n_om + 4
     b = n_envs
     return State(
         pos=np.zeros((b, n_a, 2)), vel=np.zeros((b, n_a, 2)), pref=np.zeros((b, n_a, 2)),
@@ -277,6 +317,10 @@ def allocate_state(world: Any, n_envs: int) -> State:
         verts=np.zeros((b, n_v, 2)), nxt=np.zeros((b, n_v), np.int64),
         prv=np.zeros((b, n_v), np.int64), vdir=np.zeros((b, n_v, 2)),
         convex=np.zeros((b, n_v), np.bool_), n_verts=np.zeros(b, np.int64),
+        map_rects=np.zeros((b, n_om, 5)), n_map_rects=np.zeros(b, np.int64),
+        map_verts=np.zeros((b, n_vm, 2)), map_nxt=np.zeros((b, n_vm), np.int64),
+        map_prv=np.zeros((b, n_vm), np.int64), map_vdir=np.zeros((b, n_vm, 2)),
+        map_convex=np.zeros((b, n_vm), np.bool_), n_map_verts=np.zeros(b, np.int64),
         rng=np.zeros(b, np.uint64), seed=np.zeros(b, np.int64), step=np.zeros(b, np.int64),
         outcome=np.zeros(b, np.int64), prev_goal_dist=np.zeros(b), path_length=np.zeros(b),
         min_human_dist=np.full(b, np.inf), near_human_steps=np.zeros(b, np.int64),

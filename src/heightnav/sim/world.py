@@ -20,6 +20,7 @@ from ..config import (
     load_scenario,
     max_obstacle_circles,
     max_obstacles,
+    max_world_obstacles,
 )
 from ..crowds.table import ReplayTable, scenario_replay
 from ..maps.layout import MapLayout, scenario_layout
@@ -55,7 +56,9 @@ class World:
     max_humans: int
     """Padded size of the observed human set."""
     max_obstacles: int
-    """Rectangles an episode can hold: the map's plus the random ones."""
+    """Rectangles the robot's map of an episode can hold: the map's plus the random ones."""
+    max_world_obstacles: int
+    """Rectangles the true world can hold: those plus the unmapped ones (``drift``)."""
     max_obstacle_circles: int
     """Padded size of the obstacle-circle observation."""
 
@@ -89,4 +92,5 @@ def compile_world(cfg: ScenarioConfig) -> World:
                  params=make_params(cfg, robot), human_capacity=capacity,
                  max_humans=cfg.sensors.max_humans or capacity,
                  max_obstacles=max_obstacles(cfg, layout),
+                 max_world_obstacles=max_world_obstacles(cfg, layout),
                  max_obstacle_circles=max_obstacle_circles(cfg, layout))

@@ -18,6 +18,7 @@ ROBOT_COLOR = "#d62728"
 HUMAN_SEEN = "#1f77b4"
 HUMAN_UNSEEN = "#9aa9b8"
 OBSTACLE_COLOR = "#6b6b6b"
+MAP_COLOR = "#1f3b8c"  # the robot's map under drift (dashed outlines)
 
 
 class FrameRenderer:
@@ -108,6 +109,10 @@ class FrameRenderer:
         for k in range(int(s.n_rects[b])):
             ax.add_patch(Polygon(s.verts[b, 4 * k:4 * k + 4], closed=True, fc=OBSTACLE_COLOR,
                                  ec="none"))
+        if cfg.drift.enabled:  # the robot's map where it differs from the world: dashed
+            for k in range(int(s.n_map_rects[b])):
+                ax.add_patch(Polygon(s.map_verts[b, 4 * k:4 * k + 4], closed=True, fill=False,
+                                     ec=MAP_COLOR, lw=1.2, ls="--", zorder=2))
         # detection field of view
         fov = cfg.sensors.detection_fov
         if fov < 360:
