@@ -344,8 +344,8 @@
   tests: [tests/test_metrics.py]
 - id: fused-believes-every-scan-return
   file: src/heightnav/sim/sensors.py
-  find: "                                            and d < map_ranges[k] - P.fused_tolerance):"
-  replace: "                                            ):"
+  find: "    if scan_range < ray_range and scan_range < map_range - tolerance:"
+  replace: "    if scan_range < ray_range:"
   tests: [tests/test_drift.py]
 - id: lidar-keeps-the-detected-people
   file: src/heightnav/sim/sensors.py
@@ -374,6 +374,16 @@
   tests: [tests/test_drift.py]
 - id: drift-moves-the-map-too
   file: src/heightnav/sim/placement.py
-  find: "    S.map_rects[b, :n] = S.rects[b, :n]\n    S.n_map_rects[b] = n\n    first = 0"
-  replace: "    first = 0"
+  find: "    S.map_rects[b, :n] = S.rects[b, :n]\n    S.n_map_rects[b] = n\n    n_file"
+  replace: "    n_file"
   tests: [tests/test_drift.py]
+- id: scan-cloud-keeps-the-detected-people
+  file: src/heightnav/deploy/scan_filter.py
+  find: "            valid &= near > self.person_reach"
+  replace: "            valid &= near > -1.0"
+  tests: [tests/test_scan_filter.py]
+- id: node-drives-on-a-stale-scan
+  file: src/heightnav/deploy/ros_node.py
+  find: "            if self.scan_arrival is None or now - self.scan_arrival > self.stale_s:"
+  replace: "            if self.scan_arrival is None:"
+  tests: [tests/test_ros.py]

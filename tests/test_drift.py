@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from worlds import IDEAL_ROBOT
 
 from heightnav.config import ConfigError, load_scenario
 from heightnav.sim.env import BatchedNavEnv
 from heightnav.sim.geometry import cast_ray, ray_table, rect_signed_distance
 from heightnav.sim.state import COLLISION_OBSTACLE, FALLBACK_NAMES, SUCCESS
-from worlds import IDEAL_ROBOT
 
 DATA = Path(__file__).parent / "data"
 MOVED = {"drift.moved_fraction": 0.3, "drift.move_distance": 0.5}

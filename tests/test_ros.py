@@ -120,12 +120,56 @@ def test_safety_rules(node):
     assert node.reached and node.sent[-1] == (0.0, 0.0)
 
 
+def _scan(ranges, t=None, increment=2 * math.pi / 180):
+    from sensor_msgs.msg import LaserScan
+
+    t = time.time() if t is None else t
+    m = LaserScan()
+    m.header.frame_id = "base_scan"
+    m.header.stamp.sec, m.header.stamp.nanosec = int(t), int((t - int(t)) * 1e9)
+    m.angle_min, m.angle_increment, m.range_min, m.range_max = 0.0, increment, 0.0, 25.0
+    m.ranges = [float(r) for r in ranges]
+    return m
+
+
+@needs_ckpt
+def test_with_the_scan_as_point_cloud_a_missing_stale_or_malformed_scan_stops_the_robot():
+    os.environ["ROS_DOMAIN_ID"] = "91"
+    rclpy.init()
+    try:
+        n = PolicyNode(str(CKPT), rects=np.array([[3.0, 3.0, 0.5, 0.5, 0.0]]), arena_half=6.0,
+                       point_cloud="scan")
+        sent = []
+        n._publish = lambda v, w: sent.append((v, w))
+        n.on_goal(_goal(-4.0, -4.0))
+        n.on_odom(_odom(0.0, 0.0, 0.0))
+        n.on_people(_people([(2.0, 0.0)]))  # waits for a scan; the watchdog stops
+        n.watchdog()
+        assert sent[-1] == (0.0, 0.0) and n.last_stop_reason.startswith("scan stale")
+        n.on_scan(_scan([3.0] * 180, increment=0.0))  # malformed: rejected
+        n.on_scan(_scan([3.0] * 400))  # more than one turn of beams: rejected
+        assert n.scan is None
+        n.on_scan(_scan([3.0] * 180))
+        n.on_people(_people([(2.0, 0.0)]))
+        assert n.last_stop_reason is None and sent[-1] != (0.0, 0.0)
+        # the policy saw the scan (3 m everywhere, the person's beam removed), not the map
+        obs = n.ctrl.observer.observation((0.0, 0.0, 0.0), 0.0, 0.0, (-4.0, -4.0),
+                                          np.zeros((0, 2)), 0.0)
+        assert not np.allclose(obs["point_cloud"], 3.0)
+        n.scan_arrival = time.monotonic() - 5.0  # stale
+        n.watchdog()
+        assert sent[-1] == (0.0, 0.0) and n.last_stop_reason.startswith("scan stale")
+        n.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
 HALLWAY = shipped_checkpoint("height_hallway")
 ATRIUM = shipped_checkpoint("height_atrium")
 
 
 def _policy_file(kind, tmp_path):
-    if kind == "train":
+    if kind in ("train", "train_scan"):
         return CKPT, "train"
     if kind == "atrium":
         # the Jackal: commands 3 steps late, acceleration-limited, a 110 degree camera
@@ -140,6 +184,7 @@ def _policy_file(kind, tmp_path):
 
 @pytest.mark.parametrize("kind", [
     pytest.param("train", marks=needs_ckpt),
+    pytest.param("train_scan", marks=needs_ckpt),
     pytest.param("hallway", marks=pytest.mark.skipif(HALLWAY is None,
                                                      reason="no shipped hallway checkpoint")),
     pytest.param("atrium", marks=pytest.mark.skipif(ATRIUM is None,
@@ -147,9 +192,11 @@ def _policy_file(kind, tmp_path):
 ])
 def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
     policy, scenario = _policy_file(kind, tmp_path)
-    seed = next(s for s in range(20) if run_in_process(str(policy), scenario, s)["outcome"]
-                == "success")
-    expected = run_in_process(str(policy), scenario, seed)
+    # train_scan: the point cloud is the bridge's LiDAR scan less the detected people
+    source = "scan" if kind == "train_scan" else None
+    seed = next(s for s in range(20) if run_in_process(str(policy), scenario, s, source)
+                ["outcome"] == "success")
+    expected = run_in_process(str(policy), scenario, seed, source)
     # 86-90: apart from test_ros_faults.py (58-85) and this file's 91-92, so the files can
     # run side by side (pytest -n 2) without hearing each other
     env = {**os.environ, "ROS_DOMAIN_ID": str(86 + os.getpid() % 5)}
@@ -163,7 +210,9 @@ def test_closed_loop_through_ros_matches_the_in_process_run(tmp_path, kind):
     while not world.exists() and time.monotonic() < deadline:
         time.sleep(0.1)
     node = subprocess.Popen([*cli, "run", "--policy", str(policy), "--world", str(world),
-                             "--duration", "120", "--ros-args", "-p", "use_sim_time:=true",
+                             "--duration", "120",
+                             *(["--point-cloud", source] if source else []),
+                             "--ros-args", "-p", "use_sim_time:=true",
                              # parity, not the safety stops (test_ros_faults has those):
                              # a starved CI core must not trip the 0.5 s default
                              "-p", "stale_timeout:=3.0"],

@@ -140,3 +140,82 @@ def test_scan_filter_node_through_ros(tmp_path):
         proc.terminate()
         out_text, _ = proc.communicate(timeout=30)
     assert '"returns_removed"' in out_text, out_text
+
+
+# ---- the scan as the policy's point cloud (issue 44) --------------------------------
+
+from heightnav.deploy.scan_filter import Scan, ScanPointCloud, scan_problem  # noqa: E402
+
+
+def _wall_scan(n=360, wall_x=2.0, origin=(0.0, 0.0)):
+    """A 360 degree scan of a wall at x = wall_x (nothing else), taken at ``origin``."""
+    ang = np.arange(n) * 2 * np.pi / n
+    with np.errstate(divide="ignore"):
+        r = np.where(np.cos(ang) > 1e-9, (wall_x - origin[0]) / np.cos(ang), np.inf)
+    return Scan(r.astype(np.float32), 0.0, 2 * np.pi / n, 0.0, 25.0)
+
+
+def test_the_scan_point_cloud_is_binned_around_the_robot_centre_from_an_offset_laser():
+    cloud = ScanPointCloud(180, 25.0, 0.3, laser_offset=(0.2, 0.0, 0.0))
+    out = cloud.ranges(_wall_scan(origin=(0.2, 0.0)), (0.0, 0.0, 0.0), np.zeros((0, 2)))
+    assert out[0] == pytest.approx(2.0, abs=1e-4)  # 1.8 m from the laser, 2 m from the base
+    assert out[90] == 25.0  # straight back: no return
+    # ray 30 (60 degrees) holds the nearest return of the beams within +-1 degree of it
+    # (seen from the base): 2 / cos(59) .. 2 / cos(60) m
+    assert 2 / np.cos(np.radians(59)) - 1e-4 <= out[30] <= 4.0 + 1e-4
+
+
+def test_returns_on_detected_people_are_removed_and_the_furniture_kept():
+    scan = _wall_scan(n=180, wall_x=2.0)
+    r = scan.ranges.copy()
+    r[0] = 1.0  # a person standing 1 m ahead (0.3 m radius: its front at 1.0)
+    cloud = ScanPointCloud(180, 25.0, 0.3)
+    out = cloud.ranges(scan._replace(ranges=r), (0.0, 0.0, 0.0), np.array([[1.3, 0.0]]))
+    assert out[0] == 25.0  # the person's return removed
+    assert out[5] == pytest.approx(2.0 / np.cos(np.radians(10)), abs=1e-4)  # the wall kept
+    out = cloud.ranges(scan._replace(ranges=r), (0.0, 0.0, 0.0), np.zeros((0, 2)))
+    assert out[0] == pytest.approx(1.0)  # not detected: an obstacle like any other
+
+
+def test_invalid_returns_and_a_coarse_scan_read_no_return():
+    r = np.array([np.nan, np.inf, 0.01, 30.0] + [3.0] * 86, np.float32)
+    scan = Scan(r, 0.0, 2 * np.pi / 90, 0.05, 25.0)
+    out = ScanPointCloud(180, 25.0, 0.3).ranges(scan, (0.0, 0.0, 0.0), np.zeros((0, 2)))
+    assert (out[[0, 2, 4, 6]] == 25.0).all()  # NaN, inf, below range_min, above range_max
+    assert out[8] == pytest.approx(3.0) and (out[1::2] == 25.0).all()  # no beam: no return
+
+
+@pytest.mark.parametrize("scan, why", [
+    (Scan(np.ones(10, np.float32), 0.0, 0.0, 0.0, 25.0), "angle_increment"),
+    (Scan(np.ones(10, np.float32), float("nan"), 0.1, 0.0, 25.0), "non-finite"),
+    (Scan(np.ones(10, np.float32), 0.0, 0.1, 5.0, 2.0), "range limits"),
+    (Scan(np.ones(0, np.float32), 0.0, 0.1, 0.0, 25.0), "no ranges"),
+    (Scan(np.ones(100, np.float32), 0.0, 0.1, 0.0, 25.0), "more than a turn"),
+])
+def test_a_malformed_scan_is_named(scan, why):
+    assert why in scan_problem(scan)
+    with pytest.raises(ValueError, match=why):
+        ScanPointCloud(180, 25.0, 0.3).ranges(scan, (0.0, 0.0, 0.0), np.zeros((0, 2)))
+
+
+def test_the_robot_side_scan_point_cloud_equals_the_simulators_lidar_source():
+    """On drifted scenes: the scan the bridge publishes, turned into the point cloud on
+    the robot, is the simulator's 'lidar' source ray for ray (the robot removes returns
+    near a detection; the simulator those whose ray hit a detected person first)."""
+    from heightnav.deploy.harness import BRIDGE_SENSORS, sim_scan
+    from heightnav.sim.env import BatchedNavEnv
+
+    env = BatchedNavEnv("train", 1, overrides={**BRIDGE_SENSORS, "drift.moved_fraction": 0.3,
+                                                "sensors.point_cloud_source": "lidar"})
+    obs, _ = env.reset(seeds=[5])
+    s, h = env.state, env.max_humans
+    cloud = ScanPointCloud(180, 25.0, env.cfg.humans.radius)
+    rng = np.random.default_rng(0)
+    removed = 0
+    for _ in range(40):
+        pose = (s.pos[0, h, 0], s.pos[0, h, 1], s.theta[0])
+        robot_side = cloud.ranges(sim_scan(env, obs), pose, s.pos[0, :h][env.detected[0]])
+        np.testing.assert_allclose(robot_side, obs["point_cloud"][0], atol=1e-4)
+        removed += int(((obs["lidar"][0] < 25.0) & (robot_side == 25.0)).sum())
+        obs, *_ = env.step(rng.integers(0, 9, 1))
+    assert removed > 0  # people were in the scan and came out

@@ -422,8 +422,9 @@ class DriftConfig:
     """'random': anywhere free in the arena; 'path': across the straight line from the
     robot's start to its goal, 30-70% of the way along it."""
     map_obstacles: bool = False
-    """Let the map file's rectangles drift too (a map scenario's walls and furniture
-    alike); otherwise only the randomly placed obstacles drift."""
+    """Let the map file's rectangles drift too, except those reaching the arena's edge
+    (the outer walls; inner walls and furniture alike drift); otherwise only the randomly
+    placed obstacles drift."""
     max_tries: int = 20
     """Tries per moved or unmapped obstacle; after them a moved one stays where the map
     has it and an unmapped one is left out (both counted as fallbacks)."""

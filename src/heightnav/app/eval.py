@@ -51,6 +51,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--device", default="cpu", choices=["auto", "cpu", "cuda"],
                    help="where a network runs (the simulator is on the CPU)")
     e.add_argument("--runtime", default="auto", choices=RUNTIMES, help=RUNTIME_HELP)
+    e.add_argument("--set", nargs="*", default=None, metavar="SECTION.FIELD=VALUE",
+                   help="scenario overrides for every scenario, e.g. "
+                        "drift.moved_fraction=0.3 (recorded in --json)")
     e.set_defaults(func=run)
 
 
@@ -83,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
                        num_envs=args.num_envs, progress=not args.no_progress,
                        on_scenario=partial if args.json else None, device=args.device,
                        threads=threads, allow_fallbacks=args.allow_fallbacks,
-                       runtime=args.runtime)
+                       runtime=args.runtime, overrides=args.set)
     if args.checkpoints:
         results["selection"] = scores
     if args.name:

@@ -20,6 +20,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     ros.add_argument("--map", default=None, help="run, scan-filter: map_server YAML of the "
                      "environment, or a shipped map's name (hallway, lounge)")
     ros.add_argument("--world", default=None, help="run: world JSON written by the bridge")
+    ros.add_argument("--point-cloud", default=None, choices=["map", "scan", "fused"],
+                     help="run: the policy's point cloud: rays on the map (the paper), the "
+                          "live scan topic with the detected people removed, or the two "
+                          "fused (default: what the policy was trained with)")
     ros.add_argument("--scenario", default="train", help="bridge: scenario")
     ros.add_argument("--seed", type=argtypes.seed, default=0, help="bridge: episode seed")
     ros.add_argument("--world-out", default=None, help="bridge: write the static map here")
@@ -50,7 +54,8 @@ def _ros_run(args: argparse.Namespace, rclpy, ros_node, ros_args) -> int:
             world = json.loads(open(args.world).read())
             rects, arena = np.array(world["rects"]).reshape(-1, 5), world["arena_half"]
         try:
-            node = ros_node.PolicyNode(args.policy, args.map, rects, arena)
+            node = ros_node.PolicyNode(args.policy, args.map, rects, arena,
+                                       point_cloud=args.point_cloud)
         except (ValueError, FileNotFoundError, KeyError, RuntimeError) as err:
             # a bad parameter or a policy the node cannot run: refused at start
             msg = err.args[0] if isinstance(err, KeyError) and err.args else err

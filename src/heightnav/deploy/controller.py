@@ -15,8 +15,15 @@ import numpy as np
 
 from ..sim.actions import N_ACTIONS, apply_action
 from ..sim.dynamics import wheel_limited
+from ..sim.sensors import fuse_point_clouds
 from ..sim.world import RobotLimits, build_world
 from .observer import DeployObserver
+from .scan_filter import Scan, ScanPointCloud
+
+POINT_CLOUDS = ("map", "scan", "fused")
+"""Where the robot's point cloud comes from: rays cast on the map at the pose (the
+paper), the live LiDAR scan with the detected people removed, or the two fused by the
+simulator's 'fused' rule (``sim.sensors.fused_range``)."""
 
 
 class ActionIntegrator:
@@ -155,7 +162,12 @@ DEPLOY_INPUTS = ("robot", "point_cloud", "humans", "human_mask", "subgoal")
 
 class Controller:
     def __init__(self, policy: str, rects: np.ndarray, arena_half: float | None = None,
-                 velocities: str = "finite_difference") -> None:
+                 velocities: str = "finite_difference", point_cloud: str | None = None,
+                 laser_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """``point_cloud``: one of :data:`POINT_CLOUDS`; None: what the policy was trained
+        with (its ``sensors.point_cloud_source``: map, lidar -> scan, fused)."""
+        if point_cloud is not None and point_cloud not in POINT_CLOUDS:
+            raise ValueError(f"point_cloud={point_cloud!r}: one of {', '.join(POINT_CLOUDS)}")
         runtime = load_runtime(policy)
         missing = [k for k in runtime.obs_keys if k not in DEPLOY_INPUTS]
         if missing:
@@ -178,6 +190,11 @@ class Controller:
                          if "subgoal" in runtime.obs_keys else None)
         self.integrator = ActionIntegrator(self.world.robot)
         self.goal_radius = self.world.robot.goal_radius
+        s = self.scenario.sensors
+        trained = {"map": "map", "lidar": "scan", "fused": "fused"}[s.point_cloud_source]
+        self.point_cloud = point_cloud or trained
+        self.scan_cloud = ScanPointCloud(s.num_rays, s.ray_range, self.scenario.humans.radius,
+                                         laser_offset=laser_offset)
         self.reset()
 
     def reset(self) -> None:
@@ -193,9 +210,21 @@ class Controller:
         return math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= self.goal_radius
 
     def step(self, pose: tuple[float, float, float], goal: tuple[float, float],
-             people: np.ndarray, stamp: float) -> tuple[float, float]:
+             people: np.ndarray, stamp: float, scan: Scan | None = None) -> tuple[float, float]:
+        """One policy step; ``scan`` (the latest LiDAR scan) is needed unless the point
+        cloud is the map's."""
         obs = self.observer.observation(pose, self.integrator.v, self.integrator.w, goal,
                                         people, stamp)
+        if self.point_cloud != "map":
+            if scan is None:
+                raise ValueError(f"point_cloud={self.point_cloud!r} needs a scan")
+            live = self.scan_cloud.ranges(scan, pose, people)
+            if self.point_cloud == "scan":
+                obs["point_cloud"][0] = live
+            else:
+                s = self.scenario.sensors
+                fuse_point_clouds(obs["point_cloud"][0].copy(), live, s.ray_range,
+                                  s.fused_tolerance, obs["point_cloud"][0])
         if self.subgoals is not None:
             obs["subgoal"] = self.subgoals.subgoal(pose[:2], goal)[None].astype(np.float32)
         action, self.rnn_state = self.act(obs, self.rnn_state, self.start)

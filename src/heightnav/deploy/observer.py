@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..config import MapConfig, ReplayConfig, ScenarioConfig
+from ..config import DriftConfig, MapConfig, ReplayConfig, ScenarioConfig
 from ..sim.geometry import ray_table
 from ..sim.placement import build_static
 from ..sim.sensors import observe
@@ -89,7 +89,11 @@ class DeployObserver:
                                        static_max=0, replay=ReplayConfig()),
             obstacles=dataclasses.replace(scenario.obstacles, count_min=0,
                                           count_max=max(1, len(rects))),
+            # the map's rays at the pose (a live scan, where the policy reads one, is the
+            # controller's); the map is the robot's world here, so nothing drifts
+            drift=DriftConfig(),
             sensors=dataclasses.replace(scenario.sensors, occlusion=False, max_humans=m,
+                                        point_cloud_source="map",
                                         position_noise_std=0.0, velocity_noise_std=0.0),
             map=MapConfig(),  # the map's obstacles are ``rects``, in the map frame
             # a real robot's pose is as old as it is: no simulated observation delay

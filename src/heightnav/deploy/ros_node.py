@@ -20,6 +20,13 @@ with a log line. Parameters are checked at start, and a policy file the node can
 is refused at start, naming what is missing. Topic names, frame, limits and timeouts are
 parameters.
 
+Point cloud (``--point-cloud``, parameter ``point_cloud``): ``map`` casts the policy's rays
+on the map at the pose (the paper); ``scan`` uses the live ``scan`` (sensor_msgs/LaserScan,
+taken at the base, ``laser_x/y/yaw`` its offset) with the returns on the detected people
+removed (``deploy.scan_filter.ScanPointCloud``); ``fused`` the two by the simulator's rule.
+Default: what the policy was trained with. With a scan, a stale, missing or malformed scan
+stops the robot like the other inputs, and detections wait for the scan of their time.
+
 """
 
 from __future__ import annotations
@@ -37,11 +44,13 @@ try:  # the [ros] extra
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
+    from sensor_msgs.msg import LaserScan
 except ImportError as err:  # pragma: no cover - exercised only without the extra
     raise ImportError("heightnav's ROS 2 nodes need the [ros] extra: "
                       "pip install 'heightnav[ros]'") from err
 
-from .controller import Controller
+from .controller import POINT_CLOUDS, Controller
+from .scan_filter import Scan, scan_problem
 
 
 def yaw_of(q) -> float:
@@ -62,7 +71,8 @@ def _finite(*values: float) -> bool:
 
 class PolicyNode(Node):
     def __init__(self, policy: str, map_yaml: str | None = None, rects: np.ndarray | None = None,
-                 arena_half: float | None = None, name: str = "heightnav_policy") -> None:
+                 arena_half: float | None = None, name: str = "heightnav_policy",
+                 point_cloud: str | None = None) -> None:
         super().__init__(name)
         self.frame = str(self._param("frame_id", "map", str))
         self.stale_s = self._param("stale_timeout", 0.5, float, lambda v: 0 < v < 3600,
@@ -73,7 +83,11 @@ class PolicyNode(Node):
         self.sync_tolerance = self._param("sync_tolerance", 0.02, float, lambda v: 0 <= v < 10,
                                           "must be seconds in [0, 10)")
         topics = {k: str(self._param(f"{k}_topic", k, str)) for k in
-                  ("odom", "people", "goal", "cmd_vel")}
+                  ("odom", "people", "goal", "cmd_vel", "scan")}
+        source = str(self._param("point_cloud", point_cloud or "", str,
+                                 lambda v: v in ("", *POINT_CLOUDS),
+                                 f"must be one of {', '.join(POINT_CLOUDS)}"))
+        laser = tuple(self._param(f"laser_{k}", 0.0, float) for k in ("x", "y", "yaw"))
         topics["commanded"] = str(self._param("commanded_topic", "cmd_vel_commanded", str))
         min_cells = int(self._param("map_min_blob_cells", 3, int, lambda v: v >= 0,
                                     "must be >= 0"))
@@ -86,7 +100,12 @@ class PolicyNode(Node):
             occupied = clean_occupancy(grid.occupied, min_cells) if min_cells else grid.occupied
             rects = occupancy_to_rects(grid, occupied)
         # refuses at start a policy file it cannot run (missing inputs, corrupt file)
-        self.ctrl = Controller(policy, rects, arena_half)
+        self.ctrl = Controller(policy, rects, arena_half, point_cloud=source or None,
+                               laser_offset=laser)
+        self.uses_scan = self.ctrl.point_cloud != "map"
+        self.scan: Scan | None = None
+        self.scan_arrival: float | None = None  # monotonic
+        self.scan_stamp = -math.inf
         self.goal_radius = self._param("goal_radius", float(self.ctrl.goal_radius), float,
                                        lambda v: 0 < v < 100, "must be metres in (0, 100)")
         self.odom: tuple[float, float, float, float] | None = None  # x, y, yaw, arrival
@@ -103,6 +122,8 @@ class PolicyNode(Node):
         self.create_subscription(Odometry, topics["odom"], self.on_odom, 10)
         self.create_subscription(PoseArray, topics["people"], self.on_people, 10)
         self.create_subscription(PoseStamped, topics["goal"], self.on_goal, 10)
+        if self.uses_scan:
+            self.create_subscription(LaserScan, topics["scan"], self.on_scan, 10)
         # the watchdog runs on the steady clock: it keeps firing when a simulated clock
         # (use_sim_time) stops
         self.create_timer(1.0 / self.watchdog_hz, self.watchdog,
@@ -152,9 +173,28 @@ class PolicyNode(Node):
         if self._frame_ok(msg.header, "odometry"):
             self.odom = (pos.x, pos.y, yaw_of(q), time.monotonic())
             self.odom_stamp = _stamp(msg.header)
-            if self.pending is not None and self.odom_stamp >= self.pending[1] - \
-                    self.sync_tolerance:
-                self._act(*self.pending)
+            self._act_if_ready()
+
+    def on_scan(self, msg: LaserScan) -> None:
+        """The latest scan (its own sensor frame: any frame id is taken)."""
+        scan = Scan(np.asarray(msg.ranges, np.float32), msg.angle_min, msg.angle_increment,
+                    msg.range_min, msg.range_max)
+        why = scan_problem(scan)
+        if why:
+            self._warn(f"scan rejected: {why}")
+            return
+        self.scan, self.scan_arrival = scan, time.monotonic()
+        self.scan_stamp = _stamp(msg.header)
+        self._act_if_ready()
+
+    def _inputs_lag(self, stamp: float) -> bool:
+        """The pose (and the scan, if read) are older than detections stamped ``stamp``."""
+        late = self.odom_stamp < stamp - self.sync_tolerance
+        return late or (self.uses_scan and self.scan_stamp < stamp - self.sync_tolerance)
+
+    def _act_if_ready(self) -> None:
+        if self.pending is not None and not self._inputs_lag(self.pending[1]):
+            self._act(*self.pending)
 
     def on_goal(self, msg: PoseStamped) -> None:
         g = msg.pose.position
@@ -179,8 +219,8 @@ class PolicyNode(Node):
         self.people_stamp = time.monotonic()
         stamp = _stamp(msg.header)
         self.people_header_stamp = stamp
-        if self.odom is not None and self.odom_stamp < stamp - self.sync_tolerance:
-            # wait for the matching pose, at most stale_timeout (the watchdog)
+        if self.odom is not None and self._inputs_lag(stamp):
+            # wait for the matching pose (and scan), at most stale_timeout (the watchdog)
             self.pending = (people, stamp, time.perf_counter())
             return
         self._act(people, stamp, time.perf_counter())
@@ -232,9 +272,13 @@ class PolicyNode(Node):
             return "odometry stale or missing: stopping"
         if self.people_stamp is None or now - self.people_stamp > self.stale_s:
             return "detections stale or missing: stopping"
+        stamps = [("odometry", self.odom_stamp), ("detections", self.people_header_stamp)]
+        if self.uses_scan:
+            if self.scan_arrival is None or now - self.scan_arrival > self.stale_s:
+                return "scan stale or missing: stopping"
+            stamps.append(("scan", self.scan_stamp))
         clock = self._now()
-        for what, stamp in (("odometry", self.odom_stamp),
-                            ("detections", self.people_header_stamp)):
+        for what, stamp in stamps:
             if clock - stamp > self.stale_s:
                 return (f"{what} stamped {clock - stamp:.3f} s before the node clock "
                         f"(> stale_timeout {self.stale_s} s): stopping")
@@ -242,8 +286,10 @@ class PolicyNode(Node):
                 return (f"{what} stamped {stamp - clock:.3f} s in the future of the node "
                         "clock: stopping")
         if self.pending is not None and time.perf_counter() - self.pending[2] > self.stale_s:
-            return (f"no pose matches the detections stamped {self.pending[1]:.3f} (latest "
-                    f"pose {self.odom_stamp:.3f}) within {self.stale_s} s: stopping")
+            return (f"no pose{' and scan' if self.uses_scan else ''} match the detections "
+                    f"stamped {self.pending[1]:.3f} (latest pose {self.odom_stamp:.3f}"
+                    + (f", scan {self.scan_stamp:.3f}" if self.uses_scan else "")
+                    + f") within {self.stale_s} s: stopping")
         return None
 
     def step(self, people: np.ndarray, stamp: float) -> None:
@@ -258,7 +304,7 @@ class PolicyNode(Node):
                 self.get_logger().info("goal reached")
             self.reached = True
             return self._stop(None)
-        self._publish(*self.ctrl.step((x, y, yaw), self.goal, people, stamp))
+        self._publish(*self.ctrl.step((x, y, yaw), self.goal, people, stamp, self.scan))
         self.last_command = time.monotonic()
         self.last_stop_reason = None
 

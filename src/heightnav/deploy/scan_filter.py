@@ -1,6 +1,9 @@
 """Remove the LiDAR returns that fall on the pre-built map, so a people detector (DR-SPAAM
 and the like) sees people, not walls and furniture: the paper's TurtleBot pipeline does
-this before detection (its appendix, "Real-world experiment setup").
+this before detection (its appendix, "Real-world experiment setup"). And the reverse, for
+a policy whose point cloud is the live scan (``heightnav ros run --point-cloud scan``):
+:class:`ScanPointCloud` removes the returns on the detected people (the policy sees them
+as humans already) and keeps the furniture, resampled to the policy's rays.
 
 :class:`MapReturnFilter` is the ROS-free core: a return is *on the map* when its end
 point lies within ``tolerance`` metres of an occupied map cell (the cell's square, not its
@@ -13,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -86,6 +89,81 @@ def sensor_pose(base: tuple[float, float, float], offset: tuple[float, float, fl
     lx, ly, lyaw = offset
     return (x + math.cos(yaw) * lx - math.sin(yaw) * ly,
             y + math.sin(yaw) * lx + math.cos(yaw) * ly, yaw + lyaw)
+
+
+class Scan(NamedTuple):
+    """One ``sensor_msgs/LaserScan``'s geometry and ranges (REP 117: inf / NaN or a range
+    outside [range_min, range_max] is no return)."""
+
+    ranges: np.ndarray
+    angle_min: float
+    angle_increment: float
+    range_min: float
+    range_max: float
+
+
+def scan_problem(scan: Scan) -> str | None:
+    """Why a scan cannot be used (None: it can): the checks the policy node applies."""
+    values = (scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max)
+    if not all(math.isfinite(v) for v in values):
+        return "a non-finite angle or range limit"
+    if scan.angle_increment <= 0:
+        return f"angle_increment {scan.angle_increment!r} <= 0"
+    if not 0 <= scan.range_min < scan.range_max:
+        return f"range limits [{scan.range_min!r}, {scan.range_max!r}] are not 0 <= min < max"
+    n = len(scan.ranges)
+    if n == 0:
+        return "no ranges"
+    if n * scan.angle_increment > 2 * math.pi + 1e-6 * n:
+        return f"{n} beams of {scan.angle_increment!r} rad cover more than a turn"
+    return None
+
+
+class ScanPointCloud:
+    """A live LiDAR scan as the policy's point cloud: the returns on detected people
+    removed (within ``person_radius + tolerance`` of one), the rest binned to the policy's
+    ``num_rays`` rays around the robot's centre (ray k at heading + k 2 pi / num_rays; the
+    nearest return of a ray's beams; a ray no beam falls into reads ``ray_range``, so give
+    it a scan at least as fine), capped at ``ray_range``. ``laser_offset``: the sensor's
+    (x, y, yaw) on the base.
+
+    The simulator's 'lidar' source knows which person each ray hit; a robot only knows
+    where its detections are, hence the distance rule here."""
+
+    def __init__(self, num_rays: int, ray_range: float, person_radius: float,
+                 tolerance: float = 0.1,
+                 laser_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        if not (math.isfinite(tolerance) and tolerance >= 0):
+            raise ValueError(f"tolerance={tolerance!r}: must be metres >= 0")
+        self.num_rays, self.ray_range = int(num_rays), float(ray_range)
+        self.person_reach = float(person_radius) + float(tolerance)
+        self.laser_offset = tuple(float(v) for v in laser_offset)
+
+    def ranges(self, scan: Scan, pose: tuple[float, float, float],
+               people: np.ndarray) -> np.ndarray:
+        """(num_rays,) float32 ranges of ``scan`` taken at the base ``pose`` (x, y, yaw,
+        map frame), ``people``: (K, 2) detections in the map frame."""
+        why = scan_problem(scan)
+        if why:
+            raise ValueError(f"scan: {why}")
+        r = np.asarray(scan.ranges, np.float64)
+        valid = np.isfinite(r) & (r >= scan.range_min) & (r <= scan.range_max)
+        sx, sy, syaw = sensor_pose(pose, self.laser_offset)
+        ang = syaw + scan.angle_min + scan.angle_increment * np.arange(len(r))
+        rv = np.where(valid, r, 0.0)
+        px, py = sx + rv * np.cos(ang), sy + rv * np.sin(ang)
+        people = np.asarray(people, np.float64).reshape(-1, 2)
+        if len(people):
+            near = np.hypot(px[:, None] - people[None, :, 0],
+                            py[:, None] - people[None, :, 1]).min(axis=1)
+            valid &= near > self.person_reach
+        dx, dy = px - pose[0], py - pose[1]
+        step = 2 * math.pi / self.num_rays
+        bearing = np.mod(np.arctan2(dy, dx) - pose[2], 2 * math.pi)
+        k = np.rint(bearing / step).astype(np.int64) % self.num_rays
+        out = np.full(self.num_rays, self.ray_range)
+        np.minimum.at(out, k[valid], np.minimum(np.hypot(dx, dy)[valid], self.ray_range))
+        return out.astype(np.float32)
 
 
 def make_node(map_yaml: str | None) -> Any:

@@ -2,7 +2,8 @@
 
 ``heightnav ros bridge --scenario S --seed N`` runs heightnav's simulator for one
 episode and publishes its state as the topics the policy node reads (``odom``, ``people``,
-``goal``) and its time on ``/clock``; it applies each command as the action that produces
+``goal``, and the LiDAR's ``scan``: the true world with the people in it) and its time on
+``/clock``; it applies each command as the action that produces
 it and steps (lock-step, so a run is reproducible), then writes the episode record.
 """
 
@@ -14,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .harness import cmd_to_action, world_of
+from .harness import BRIDGE_SENSORS, cmd_to_action, sim_scan, world_of
 from .ros_node import set_yaw
 
 try:  # the [ros] extra (ros_node has already said so when it is missing)
@@ -23,6 +24,7 @@ try:  # the [ros] extra (ros_node has already said so when it is missing)
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock as ClockMsg
+    from sensor_msgs.msg import LaserScan
 except ImportError as err:  # pragma: no cover - exercised only without the extra
     raise ImportError("heightnav's ROS 2 bridge needs the [ros] extra: "
                       "pip install 'heightnav[ros]'") from err
@@ -39,8 +41,8 @@ class SimBridge(Node):
         from ..sim.env import BatchedNavEnv
 
         self.frame = self.declare_parameter("frame_id", "map").value
-        self.env = BatchedNavEnv(scenario, 1, autoreset=False)
-        self.env.reset(seeds=[seed])
+        self.env = BatchedNavEnv(scenario, 1, overrides=BRIDGE_SENSORS, autoreset=False)
+        self.obs, _ = self.env.reset(seeds=[seed])
         if world_path:  # the static map, for the policy node
             Path(world_path).write_text(json.dumps(world_of(self.env)))
         self.result_path = result_path
@@ -50,6 +52,7 @@ class SimBridge(Node):
         self.people_pub = self.create_publisher(PoseArray, "people", 10)
         self.goal_pub = self.create_publisher(PoseStamped, "goal", 10)
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+        self.scan_pub = self.create_publisher(LaserScan, "scan", 10)
         # the simulator takes actions: it reads the node's command (the integrator's
         # v, w), not cmd_vel, which is the command after the wheel model
         self.create_subscription(Twist, "cmd_vel_commanded", self.on_cmd, 10)
@@ -86,6 +89,16 @@ class SimBridge(Node):
             pose = Pose()
             pose.position.x, pose.position.y = map(float, s.pos[0, i])
             people.poses.append(pose)
+        scan = sim_scan(self.env, self.obs)
+        msg = LaserScan()
+        msg.header.frame_id, msg.header.stamp = "base_scan", stamp
+        msg.angle_min, msg.angle_increment = scan.angle_min, scan.angle_increment
+        msg.angle_max = scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1)
+        msg.range_min, msg.range_max = scan.range_min, scan.range_max
+        msg.ranges = scan.ranges.tolist()
+        # before the detections: the node steps on each detections message, with the
+        # scan it has by then
+        self.scan_pub.publish(msg)
         self.people_pub.publish(people)
 
     def on_cmd(self, msg: Twist) -> None:
@@ -97,7 +110,7 @@ class SimBridge(Node):
             return  # the watchdog's stand-still before the policy's first command
         self.started = True
         action = cmd_to_action(msg.linear.x, msg.angular.z, s.v[0], s.w[0], self.env.world.robot)
-        _, _, term, trunc, info = self.env.step(np.array([action]))
+        self.obs, _, term, trunc, info = self.env.step(np.array([action]))
         self.sim_time += self.env.cfg.world.time_step
         if term[0] or trunc[0]:
             self.record = info["episodes"][0]

@@ -80,13 +80,13 @@ def scenario_list(text: str) -> list[str]:
     return names
 
 
-def _build(policy: str, scenario: Any, runtime: str = "auto"):
+def _build(policy: str, scenario: Any, runtime: str = "auto", overrides: Any = None):
     """(policy object, scenario config, label) for a registered name or a checkpoint
     (:func:`heightnav.policies.spec.resolve`)."""
     from ..policies.spec import resolve
 
     try:
-        r = resolve(policy, scenario, runtime=runtime)
+        r = resolve(policy, scenario, overrides=overrides, runtime=runtime)
     except FileNotFoundError as err:
         raise FileNotFoundError(f"--policy {err}") from None
     return r.policy, r.scenario, r.label
@@ -138,7 +138,7 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
              seed_offset: int = 0, num_envs: int = 50, progress: bool = True,
              on_scenario=None, device: str = "cpu",
              threads: int | None = EVAL_THREADS, allow_fallbacks: bool = False,
-             runtime: str = "auto") -> dict[str, Any]:
+             runtime: str = "auto", overrides: list[str] | None = None) -> dict[str, Any]:
     """Metrics per scenario plus per-episode records; ``on_scenario(results)`` is called
     after each finished scenario (e.g. to write partial results). ``device`` (cpu, cuda,
     auto) is where a network runs; planners and the simulator run on the CPU.
@@ -146,14 +146,16 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
     None keeps torch's setting). Every scenario's worlds are generated first and one
     whose test episodes often fall back to a default placement is refused
     (:func:`check_placements`) unless ``allow_fallbacks``. ``runtime``: how a trained
-    network runs (``policies.spec.RUNTIMES``: torch where installed, else NumPy)."""
+    network runs (``policies.spec.RUNTIMES``: torch where installed, else NumPy).
+    ``overrides``: scenario settings applied to every scenario (``"drift.moved_fraction=
+    0.3"``), recorded in the results."""
     with eval_threads(threads):
         return _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress,
-                         on_scenario, device, allow_fallbacks, runtime)
+                         on_scenario, device, allow_fallbacks, runtime, overrides or [])
 
 
 def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_scenario,
-              device, allow_fallbacks=False, runtime="auto") -> dict[str, Any]:
+              device, allow_fallbacks=False, runtime="auto", overrides=()) -> dict[str, Any]:
     dev = _device(device)
     if isinstance(scenarios, str):
         scenarios = scenario_list(scenarios)
@@ -166,12 +168,14 @@ def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_s
     seeds = TEST_SEED_BASE + int(seed_offset) + np.arange(episodes)
     results: dict[str, Any] = {"policy": policy, "episodes_per_scenario": episodes,
                                "seed_offset": seed_offset, "scenarios": {}}
+    if overrides:
+        results["overrides"] = list(overrides)
     for name in scenarios:
         if name not in scenario_names() and not Path(name).exists():
             raise FileNotFoundError(f"scenario {name!r}: not shipped and no such file")
     built = {}
     for name in scenarios:  # every scenario's worlds checked before any episode runs
-        built[name] = _build(policy, name, runtime)
+        built[name] = _build(policy, name, runtime, list(overrides) or None)
         check_placements(built[name][1], seeds, allow_fallbacks)
     for name in scenarios:
         pol, cfg, label = built.pop(name)

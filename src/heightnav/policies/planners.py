@@ -243,8 +243,9 @@ class ORCAPlanner(_Planner):
         s = self.env.state
         out = np.zeros((b, m + 1, 2))
         orca_batch(pos, vel, pref, radius, speed, active, compute, ignore, s.map_verts,
-                   s.map_nxt, s.map_prv, s.map_vdir, s.map_convex, s.n_map_verts, self.dt, self.neighbor_dist, self.max_neighbors,
-                   self.time_horizon, self.time_horizon_obst, out)
+                   s.map_nxt, s.map_prv, s.map_vdir, s.map_convex, s.n_map_verts, self.dt,
+                   self.neighbor_dist, self.max_neighbors, self.time_horizon,
+                   self.time_horizon_obst, out)
         return holonomic_to_unicycle(out[:, 0, 0].copy(), out[:, 0, 1].copy(), th, self.v_max,
                                      self.w_max, self.turn_time, False)
 

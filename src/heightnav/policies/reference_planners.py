@@ -254,8 +254,8 @@ class ORCAReference:
         # reference's ORCA sees the obstacle rectangles (of the robot's map) only
         n_verts = s.n_map_verts - 4
         orca_batch(pos, vel, pref, radius, speed, active, compute, ignore, s.map_verts,
-                   s.map_nxt, s.map_prv, s.map_vdir, s.map_convex, n_verts, cfg.world.time_step, self.params[0],
-                   max_neighbors, self.params[1], self.params[2], out)
+                   s.map_nxt, s.map_prv, s.map_vdir, s.map_convex, n_verts, cfg.world.time_step,
+                   self.params[0], max_neighbors, self.params[1], self.params[2], out)
         actions = np.empty(b, np.int64)
         _discretise(out[:, 0, 0].copy(), out[:, 0, 1].copy(), s.theta, s.v, s.w,
                     cfg.robot.delta_speed, cfg.robot.delta_rotation, cfg.world.time_step,

@@ -181,20 +181,35 @@ def build_static(S, P, b):
         _build_circles(S, P, b)
 
 
+@leaf
+def _touches_edge(rect, half):
+    """The rectangle reaches the arena's edge (within 1 cm): a map's outer wall."""
+    c = abs(math.cos(rect[4]))
+    s = abs(math.sin(rect[4]))
+    ext_x = c * rect[2] + s * rect[3]
+    ext_y = s * rect[2] + c * rect[3]
+    return abs(rect[0]) + ext_x >= half - 0.01 or abs(rect[1]) + ext_y >= half - 0.01
+
+
 @njit(cache=True)
 def _drift_obstacles(S, P, L, b):
     """The map keeps the obstacles as placed; in the world each drifting one (the random
-    ones; the map file's too with ``drift.map_obstacles``) is moved, removed or kept. A
-    moved one keeps ``_CLEAR`` from every other obstacle and its centre inside the arena
-    (else it stays put, counted)."""
+    ones; with ``drift.map_obstacles`` the map file's too, except those touching the
+    arena's edge: its outer walls) is moved, removed or kept. A moved one keeps
+    ``_CLEAR`` from every other obstacle and its centre inside the arena (else it stays
+    put, counted)."""
     rng = S.rng
     n = S.n_rects[b]
     S.map_rects[b, :n] = S.rects[b, :n]
     S.n_map_rects[b] = n
-    first = 0 if P.drift_map_rects else L.rects.shape[0]
-    out = first  # the world's rectangles, compacted in place (out <= k)
+    n_file = L.rects.shape[0]
+    out = 0  # the world's rectangles, compacted in place (out <= k)
     cand = np.zeros(5)
-    for k in range(first, n):
+    for k in range(n):
+        if k < n_file and not (P.drift_map_rects and not _touches_edge(S.rects[b, k], P.half)):
+            S.rects[b, out] = S.map_rects[b, k]
+            out += 1
+            continue
         u = uniform(rng, b)
         if u >= P.drift_moved + P.drift_removed:
             S.rects[b, out] = S.map_rects[b, k]

@@ -200,11 +200,27 @@ def _sourced_point_cloud(S, P, b, map_ranges, full, hit, detected, out):
             d = P.ray_range
         elif P.lidar_noise > 0.0 and d < P.ray_range:
             d = min(P.ray_range, max(0.0, d + P.lidar_noise * normal(S.rng, b)))
-        # fused: the scan only where it returns something clearly closer than the map
-        if P.pc_source == PC_FUSED and not (d < P.ray_range
-                                            and d < map_ranges[k] - P.fused_tolerance):
-            d = map_ranges[k]
+        if P.pc_source == PC_FUSED:
+            d = fused_range(map_ranges[k], d, P.ray_range, P.fused_tolerance)
         out[k] = d
+
+
+@njit(cache=True, inline="always")
+def fused_range(map_range, scan_range, ray_range, tolerance):
+    """The 'fused' source's rule for one ray, in one home (the simulator and the robot,
+    ``deploy.scan_filter``): the scan's range where it returns something more than
+    ``tolerance`` closer than the map (an obstacle the map lacks), else the map's (the
+    scan agrees, sees farther, or returns nothing: a person's removed return, a dropout)."""
+    if scan_range < ray_range and scan_range < map_range - tolerance:
+        return scan_range
+    return map_range
+
+
+@njit(cache=True)
+def fuse_point_clouds(map_ranges, scan_ranges, ray_range, tolerance, out):
+    """:func:`fused_range` ray by ray into ``out``."""
+    for k in range(out.shape[0]):
+        out[k] = fused_range(map_ranges[k], scan_ranges[k], ray_range, tolerance)
 
 
 @njit(cache=True, inline="always")
