@@ -1,6 +1,8 @@
 """When the map is wrong: policies under map-drift levels (issue 44), and the table.
 
     python dev/drift_table.py run results/drift --policy height --policy dwa [--episodes 500]
+    python dev/drift_table.py run results/drift --policy height --label height_fused \
+        --set sensors.point_cloud_source=fused    # the same network, another point cloud
     python dev/drift_table.py table results/drift     # writes results/drift/README.md
 
 ``run`` evaluates each policy on the five Table II scenarios and the lounge map at every
@@ -45,10 +47,12 @@ def result_path(out: Path, policy: str, level: str) -> Path:
 
 
 def run(out: Path, policies: list[str], episodes: int, levels: list[str],
-        extra: list[str]) -> None:
+        extra: list[str], label: str | None = None) -> None:
+    if label and len(policies) > 1:
+        raise SystemExit("--label names one policy's results: give one --policy with it")
     for policy in policies:
         for level in levels:
-            dest = result_path(out, policy, level)
+            dest = result_path(out, label or policy, level)
             if dest.exists():
                 print(f"{policy} {level}: done, skipped")
                 continue
@@ -120,11 +124,14 @@ def main() -> int:
     r.add_argument("--level", action="append", choices=list(LEVELS), default=None)
     r.add_argument("--set", nargs="*", default=[], help="more overrides at every level "
                    "(e.g. sensors.point_cloud_source=fused for a fused-source model)")
+    r.add_argument("--label", default=None, help="the results' folder name (default: the "
+                   "policy's): one policy under other settings")
     t = sub.add_parser("table")
     t.add_argument("out", type=Path)
     args = ap.parse_args()
     if args.cmd == "run":
-        run(args.out, args.policy, args.episodes, args.level or list(LEVELS), args.set)
+        run(args.out, args.policy, args.episodes, args.level or list(LEVELS), args.set,
+            args.label)
     else:
         text = table(args.out)
         (args.out / "README.md").write_text(text + "\n")

@@ -357,10 +357,10 @@
   find: "            for j in range(out):\n                if not _rects_separated(S.rects[b, j], cand, _CLEAR):"
   replace: "            for j in range(0):\n                if not _rects_separated(S.rects[b, j], cand, _CLEAR):"
   tests: [tests/test_drift.py]
-- id: robot-start-free-in-the-world-only
+- id: moved-obstacle-may-cover-the-start
   file: src/heightnav/sim/placement.py
-  find: "    return not P.drift or obstacle_distance(x, y, S.map_rects[b],"
-  replace: "    return True or obstacle_distance(x, y, S.map_rects[b],"
+  find: "                continue\n            # clear of the world's final rectangles so far"
+  replace: "                pass\n            # clear of the world's final rectangles so far"
   tests: [tests/test_drift.py]
 - id: obstacle-vertices-of-the-world
   file: src/heightnav/sim/sensors.py
@@ -374,8 +374,8 @@
   tests: [tests/test_drift.py]
 - id: drift-moves-the-map-too
   file: src/heightnav/sim/placement.py
-  find: "    S.map_rects[b, :n] = S.rects[b, :n]\n    S.n_map_rects[b] = n\n    n_file"
-  replace: "    n_file"
+  find: "            S.map_rects[b, :S.n_rects[b]] = S.rects[b, :S.n_rects[b]]\n"
+  replace: ""
   tests: [tests/test_drift.py]
 - id: scan-cloud-keeps-the-detected-people
   file: src/heightnav/deploy/scan_filter.py

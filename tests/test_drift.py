@@ -370,3 +370,75 @@ def test_bad_drift_and_source_settings_are_refused_naming_the_field(override, fi
 def test_moved_and_removed_probabilities_must_add_up_to_at_most_one():
     with pytest.raises(ConfigError, match="add up to more than 1"):
         load_scenario("train", ["drift.moved_fraction=0.7", "drift.removed_fraction=0.4"])
+
+
+def test_a_network_keeps_the_point_cloud_it_was_trained_with_unless_overridden():
+    from heightnav.config import ScenarioConfig
+    from heightnav.policies.spec import point_cloud_sensing
+
+    trained = load_scenario("train", ["sensors.point_cloud_source=fused",
+                                      "sensors.lidar_dropout=0.01"])
+    own = point_cloud_sensing(trained)
+    assert sorted(own) == ["sensors.lidar_dropout=0.01", "sensors.point_cloud_source=fused"]
+    assert point_cloud_sensing(ScenarioConfig()) == []  # today's models: nothing changes
+    # the caller's overrides come after and win
+    cfg = load_scenario("train", [*own, "sensors.point_cloud_source=map"])
+    assert cfg.sensors.point_cloud_source == "map" and cfg.sensors.lidar_dropout == 0.01
+
+
+def test_the_robot_fuses_its_map_rays_and_scan_by_the_simulators_rule():
+    from heightnav.core.checkpoint import shipped_checkpoint
+    from heightnav.deploy.controller import Controller
+    from heightnav.deploy.scan_filter import Scan
+    from heightnav.sim.sensors import fuse_point_clouds
+
+    ckpt = shipped_checkpoint("height")
+    if ckpt is None:
+        pytest.skip("no shipped HEIGHT checkpoint")
+    table = [[2.0, 0.0, 0.3, 0.3, 0.0]]  # in the map 1.7 m ahead; gone from the world
+    seen = {}
+    for source in ("map", "scan", "fused"):
+        ctrl = Controller(str(ckpt), np.array(table), arena_half=6.0, point_cloud=source)
+        captured = {}
+        act = ctrl.act
+        def spy(obs, state, start, act=act, captured=captured):
+            captured.update(obs)
+            return act(obs, state, start)
+
+        ctrl.act = spy
+        # the scan: a chair 1 m ahead (unmapped), 4 m everywhere else
+        ranges = np.full(180, 4.0, np.float32)
+        ranges[0] = 1.0
+        ctrl.step((0.0, 0.0, 0.0), (5.0, 0.0), np.zeros((0, 2)), 0.0,
+                  Scan(ranges, 0.0, 2 * math.pi / 180, 0.0, 25.0))
+        seen[source] = captured["point_cloud"][0].copy()
+    assert seen["map"][0] == pytest.approx(1.7, abs=1e-4)
+    assert seen["scan"][0] == pytest.approx(1.0) and seen["scan"][90] == pytest.approx(4.0)
+    want = np.empty(180, np.float32)
+    fuse_point_clouds(seen["map"], seen["scan"], 25.0, 0.1, want)
+    np.testing.assert_array_equal(seen["fused"], want)
+    assert seen["fused"][0] == pytest.approx(1.0)  # the chair (closer than the map)
+    assert seen["map"][2] < 2.0 and seen["fused"][2] == seen["map"][2]  # the scan is farther
+
+
+def test_drift_and_lidar_imperfections_leave_the_seeds_people_as_they_were():
+    """They draw from the episode's second stream: the same seed keeps its crowd, so a
+    drift level and no drift compare on the same episodes."""
+    plain = _env({}, n=32)
+    noisy = _env({"sensors.point_cloud_source": "fused", "sensors.lidar_range_noise_std": 0.05,
+                  "sensors.lidar_dropout": 0.1}, n=32)
+    moved = _env(MOVED, n=32)
+    for env in (plain, noisy, moved):
+        env.reset(seed=100)
+    h = plain.max_humans
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        actions = rng.integers(0, 9, 32)
+        for env in (plain, noisy):
+            env.step(actions)
+        np.testing.assert_array_equal(noisy.state.pos[:, :h], plain.state.pos[:, :h])
+    plain.reset(seed=100)
+    np.testing.assert_array_equal(moved.state.pos, plain.state.pos)  # people and robot
+    np.testing.assert_array_equal(moved.state.goal, plain.state.goal)
+    np.testing.assert_array_equal(moved.state.map_rects, plain.state.map_rects)
+    assert (moved.state.rects != plain.state.rects).any()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..config import ScenarioConfig
+from ..config import ScenarioConfig, SensorConfig
 from ..extras import RUNTIMES, has_torch, require_torch
 
 UNTRAINED = "untrained:"
@@ -77,7 +77,8 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     if isinstance(overrides, dict):
         overrides = [f"{k}={v}" for k, v in overrides.items()]
     extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
-    world = build_world(scenario, [*(overrides or []), *extra])
+    own = point_cloud_sensing(trained.scenario) if trained is not None else []
+    world = build_world(scenario, [*own, *(overrides or []), *extra])
     cfg = world.cfg
     env = BatchedNavEnv(world, num_envs=num_envs, autoreset=autoreset)
     if trained is not None:
@@ -88,6 +89,20 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     else:
         policy, label = make(name, env), name
     return ResolvedPolicy(policy, env, name, label, cfg)
+
+
+POINT_CLOUD_SENSING = ("point_cloud_source", "lidar_range_noise_std", "lidar_dropout",
+                       "fused_tolerance")
+"""The sensor settings a trained network keeps wherever it runs: what its point cloud
+is made of (a network trained on the fused source is evaluated on it)."""
+
+
+def point_cloud_sensing(trained: ScenarioConfig) -> list[str]:
+    """Overrides for the point-cloud settings a network was trained with, where they are
+    not the defaults (before the caller's own overrides, which win)."""
+    default = SensorConfig()
+    return [f"sensors.{k}={getattr(trained.sensors, k)}" for k in POINT_CLOUD_SENSING
+            if getattr(trained.sensors, k) != getattr(default, k)]
 
 
 @dataclass

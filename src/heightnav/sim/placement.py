@@ -24,6 +24,9 @@ from .state import SO_D0, SO_HEAD0, SO_THETA
 (FB_GAP, FB_OBST_DROP, FB_RULE, FB_ROBOT, FB_HUMAN_DROP, FB_GOAL, FB_DRIFT,
  FB_UNMAPPED) = range(8)
 _CLEAR = 0.05  # free margin kept around bodies at placement (m)
+# the second stream of an episode (State.extra_rng) starts at the episode stream's start
+# XOR this constant: a SplitMix64 walk far from the first one's
+EXTRA_STREAM = np.uint64(0xD1B54A32D192ED03)
 
 
 @leaf
@@ -193,15 +196,16 @@ def _touches_edge(rect, half):
 
 @njit(cache=True)
 def _drift_obstacles(S, P, L, b):
-    """The map keeps the obstacles as placed; in the world each drifting one (the random
-    ones; with ``drift.map_obstacles`` the map file's too, except those touching the
-    arena's edge: its outer walls) is moved, removed or kept. A moved one keeps
-    ``_CLEAR`` from every other obstacle and its centre inside the arena (else it stays
-    put, counted)."""
-    rng = S.rng
-    n = S.n_rects[b]
-    S.map_rects[b, :n] = S.rects[b, :n]
-    S.n_map_rects[b] = n
+    """The map keeps the obstacles as placed (``S.map_rects``); in the world each drifting
+    one (the random ones; with ``drift.map_obstacles`` the map file's too, except those
+    touching the arena's edge: its outer walls) is moved, removed or kept. A moved one
+    keeps ``_CLEAR`` from every other obstacle, clear of the robot's start and goal as
+    the robot placement keeps them, and its centre inside the arena (else it stays put,
+    counted)."""
+    rng = S.extra_rng  # not the episode stream: the same seed keeps its people
+    H = S.pos.shape[1] - 1
+    keep = P.robot_radius + 0.25 + _CLEAR
+    n = S.n_map_rects[b]
     n_file = L.rects.shape[0]
     out = 0  # the world's rectangles, compacted in place (out <= k)
     cand = np.zeros(5)
@@ -227,6 +231,9 @@ def _drift_obstacles(S, P, L, b):
                 cand[4] += uniform_range(rng, b, -P.drift_rotation, P.drift_rotation)
             if abs(cand[0]) >= P.half or abs(cand[1]) >= P.half:
                 continue
+            if (_covers(cand, S.pos[b, H], keep) or _covers(cand, S.goal[b, H], keep)
+                    or not _clear_of_people(S, P, b, cand)):
+                continue
             # clear of the world's final rectangles so far and of those still to come
             moved = True
             for j in range(out):
@@ -249,13 +256,35 @@ def _drift_obstacles(S, P, L, b):
     S.n_rects[b] = out
 
 
+@leaf
+def _covers(rect, point, keep):
+    """The rectangle comes within ``keep`` of ``point`` (the robot's start or goal)."""
+    return rect_signed_distance(point[0], point[1], rect[0], rect[1], rect[2], rect[3],
+                                rect[4]) <= keep
+
+
+@leaf
+def _clear_of_people(S, P, b, rect):
+    """A drifted obstacle covers no person of the episode, nor a walking one's goal
+    (recorded people walk through anything: not checked)."""
+    if P.replay:
+        return True
+    H = S.pos.shape[1] - 1
+    reach = P.human_radius + _CLEAR
+    for i in range(H):
+        if S.active[b, i] and (_covers(rect, S.pos[b, i], reach)
+                               or (S.compute[b, i] and _covers(rect, S.goal[b, i], reach))):
+            return False
+    return True
+
+
 @njit(cache=True)
 def _place_unmapped(S, P, b):
     """Obstacles the map lacks, added to the world after the robot's start and goal are
     drawn: anywhere free, or across the start-goal line (``drift.unmapped_placement``);
     clear of the other obstacles, and of the start and the goal as the robot placement
     keeps them (else left out, counted)."""
-    rng = S.rng
+    rng = S.extra_rng
     H = S.pos.shape[1] - 1
     sx, sy = S.pos[b, H, 0], S.pos[b, H, 1]
     gx, gy = S.goal[b, H, 0], S.goal[b, H, 1]
@@ -281,9 +310,8 @@ def _place_unmapped(S, P, b):
             cand[2] = wdt / 2
             cand[3] = lng / 2
             cand[4] = ang
-            if (rect_signed_distance(sx, sy, cand[0], cand[1], cand[2], cand[3], cand[4])
-                    <= keep or rect_signed_distance(gx, gy, cand[0], cand[1], cand[2],
-                                                    cand[3], cand[4]) <= keep):
+            if (_covers(cand, S.pos[b, H], keep) or _covers(cand, S.goal[b, H], keep)
+                    or not _clear_of_people(S, P, b, cand)):
                 continue
             placed = True
             for j in range(S.n_rects[b]):
@@ -305,16 +333,6 @@ def is_free(S, P, b, x, y, radius):
     if abs(x) > P.half - radius - _CLEAR or abs(y) > P.half - radius - _CLEAR:
         return False
     return obstacle_distance(x, y, S.rects[b], S.n_rects[b]) > radius + _CLEAR
-
-
-@leaf
-def _free_for_robot(S, P, b, x, y, radius):
-    """:func:`is_free` in the world and, under drift, in the robot's map too (the robot
-    is given a start and a goal its map holds free)."""
-    if not is_free(S, P, b, x, y, radius):
-        return False
-    return not P.drift or obstacle_distance(x, y, S.map_rects[b],
-                                            S.n_map_rects[b]) > radius + _CLEAR
 
 
 @leaf
@@ -347,7 +365,7 @@ def _place_robot(S, P, L, b):
         else:
             x0 = uniform_range(rng, b, -lim, lim)
             y0 = uniform_range(rng, b, -lim, lim)
-        if not _free_for_robot(S, P, b, x0, y0, rr + 0.25):
+        if not is_free(S, P, b, x0, y0, rr + 0.25):
             continue
         if L.robot_goal.shape[0] > 0:
             x1, y1 = _in_region(S, b, L.robot_goal, lim)
@@ -366,7 +384,7 @@ def _place_robot(S, P, L, b):
             ang = uniform_range(rng, b, -math.pi, math.pi)
             x1 = x0 + dist * math.cos(ang)
             y1 = y0 + dist * math.sin(ang)
-        if not _free_for_robot(S, P, b, x1, y1, rr + 0.25):
+        if not is_free(S, P, b, x1, y1, rr + 0.25):
             continue
         crossed = 0
         if P.min_crossed > 0:
@@ -553,6 +571,7 @@ def reset_envs(S, P, L, R, mask, seeds, seed_rng):
             continue
         S.seed[b] = seeds[b]
         S.rng[b] = seed_rng[b]
+        S.extra_rng[b] = seed_rng[b] ^ EXTRA_STREAM
         S.pos[b] = 0.0
         S.vel[b] = 0.0
         S.pref[b] = 0.0
@@ -568,19 +587,22 @@ def reset_envs(S, P, L, R, mask, seeds, seed_rng):
         S.rects[b] = 0.0
         S.fallbacks[b] = 0
         _place_obstacles(S, P, L, b)
-        if P.drift:
-            _drift_obstacles(S, P, L, b)
+        if P.drift:  # the map: the obstacles as placed; the world drifts from it below
+            S.map_rects[b, :S.n_rects[b]] = S.rects[b, :S.n_rects[b]]
+            S.n_map_rects[b] = S.n_rects[b]
         build_static(S, P, b)
         if P.replay:
             S.step[b] = 0
             place_robot_replay(S, P, R, b)
         else:
             _place_robot(S, P, L, b)
-        if P.drift_unmapped > 0:
-            _place_unmapped(S, P, b)
-            build_static(S, P, b)
-        if not P.replay:
             _place_humans(S, P, L, b)
+        if P.drift:
+            # last, from the second stream: a seed keeps its start, goal and people
+            _drift_obstacles(S, P, L, b)
+            if P.drift_unmapped > 0:
+                _place_unmapped(S, P, b)
+            build_static(S, P, b)
         # the robot as an ORCA agent, seen by reactive humans only
         S.active[b, H] = True
         # reactive humans may give the robot a wider berth (robot_radius_scale)

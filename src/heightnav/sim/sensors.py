@@ -196,10 +196,10 @@ def _sourced_point_cloud(S, P, b, map_ranges, full, hit, detected, out):
         d = full[k]
         if hit[k] >= 0 and detected[b, hit[k]]:
             d = P.ray_range  # a detected person's return, removed as the scan filter does
-        elif P.lidar_dropout > 0.0 and uniform(S.rng, b) < P.lidar_dropout:
+        elif P.lidar_dropout > 0.0 and uniform(S.extra_rng, b) < P.lidar_dropout:
             d = P.ray_range
         elif P.lidar_noise > 0.0 and d < P.ray_range:
-            d = min(P.ray_range, max(0.0, d + P.lidar_noise * normal(S.rng, b)))
+            d = min(P.ray_range, max(0.0, d + P.lidar_noise * normal(S.extra_rng, b)))
         if P.pc_source == PC_FUSED:
             d = fused_range(map_ranges[k], d, P.ray_range, P.fused_tolerance)
         out[k] = d

@@ -274,6 +274,8 @@ class State(NamedTuple):
     n_map_verts: np.ndarray  # (B,)
     # episode bookkeeping
     rng: np.ndarray  # (B,) uint64 stream
+    extra_rng: np.ndarray  # (B,) uint64: what drift and the LiDAR's imperfections draw,
+    # apart, so a seed keeps its obstacles, robot start/goal and people with them on
     seed: np.ndarray  # (B,) int64 episode seed
     step: np.ndarray  # (B,) steps taken
     outcome: np.ndarray  # (B,) int, RUNNING until the step that ends the episode
@@ -321,7 +323,8 @@ def allocate_state(world: Any, n_envs: int) -> State:
         map_verts=np.zeros((b, n_vm, 2)), map_nxt=np.zeros((b, n_vm), np.int64),
         map_prv=np.zeros((b, n_vm), np.int64), map_vdir=np.zeros((b, n_vm, 2)),
         map_convex=np.zeros((b, n_vm), np.bool_), n_map_verts=np.zeros(b, np.int64),
-        rng=np.zeros(b, np.uint64), seed=np.zeros(b, np.int64), step=np.zeros(b, np.int64),
+        rng=np.zeros(b, np.uint64), extra_rng=np.zeros(b, np.uint64),
+        seed=np.zeros(b, np.int64), step=np.zeros(b, np.int64),
         outcome=np.zeros(b, np.int64), prev_goal_dist=np.zeros(b), path_length=np.zeros(b),
         min_human_dist=np.full(b, np.inf), near_human_steps=np.zeros(b, np.int64),
         reward_terms=np.zeros((b, len(REWARD_TERMS))), episode_return=np.zeros(b),
