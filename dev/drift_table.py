@@ -79,13 +79,26 @@ def _load(path: Path) -> dict:
         return json.load(f)
 
 
+def _pooled(res: dict, key: str = "success_rate") -> float:
+    """The mean of a rate over the scenarios (each has the same episode count)."""
+    vals = [s[key] for s in res["scenarios"].values()]
+    return sum(vals) / len(vals)
+
+
 def table(out: Path) -> str:
+    from heightnav.eval.report import mcnemar_exact, paired_success
+
     policies = sorted(p.name for p in out.iterdir() if p.is_dir())
     lines = ["# When the map is wrong: success under map drift", "",
-             "Written by `python dev/drift_table.py table " + str(out) + "` from the JSON "
-             "files beside it (`python dev/drift_table.py run`). Every cell: success "
-             "(obstacle collisions) over the same test episodes; the change of success "
-             "against no drift in brackets.", ""]
+             f"Written by `python dev/drift_table.py table {out}` from the JSON files beside "
+             "it (`python dev/drift_table.py run`; docs/drift.md says what each level is). "
+             "Every level runs the same test episodes (seeds 2e12 + 0..N-1): drift draws "
+             "from a second stream, so a seed keeps its start, goal, people and mapped "
+             "obstacles. Cell: success / obstacle-collision rate / change of success "
+             "against no drift, with its exact McNemar p on the paired episodes.", ""]
+    summary = ["## Pooled over the six scenarios", "",
+               "| policy | " + " | ".join(LEVEL_TEXT[lv] for lv in LEVELS) + " |",
+               "|---|" + "---|" * len(LEVELS)]
     for policy in policies:
         results = {lv: _load(result_path(out, policy, lv)) for lv in LEVELS
                    if result_path(out, policy, lv).exists()}
@@ -94,9 +107,12 @@ def table(out: Path) -> str:
         base = results["none"]
         scenarios = list(base["scenarios"])
         episodes = base["episodes_per_scenario"]
-        lines += [f"## {policy} ({episodes} episodes per cell)", "",
+        extra = base.get("overrides", [])
+        lines += [f"## {policy} ({episodes} episodes per cell"
+                  + (f"; `--set {' '.join(extra)}`" if extra else "") + ")", "",
                   "| drift | " + " | ".join(scenarios) + " |",
                   "|---|" + "---|" * len(scenarios)]
+        row = [f"{_pooled(base):.3f}"]
         for lv, res in results.items():
             cells = []
             for sc in scenarios:
@@ -104,13 +120,19 @@ def table(out: Path) -> str:
                 if s is None:
                     cells.append("-")
                     continue
-                cell = f"{s['success_rate']:.3f} ({s['obstacle_collision_rate']:.3f})"
+                cell = f"{s['success_rate']:.3f} / {s['obstacle_collision_rate']:.3f}"
                 if lv != "none":
-                    cell += f" [{s['success_rate'] - base['scenarios'][sc]['success_rate']:+.3f}]"
+                    pair = paired_success(s["records"], base["scenarios"][sc]["records"])
+                    p = mcnemar_exact(pair["only_first"], pair["only_second"])
+                    cell += f" / {pair['difference']:+.3f} (p {p:.2g})"
                 cells.append(cell)
             lines.append(f"| {LEVEL_TEXT[lv]} | " + " | ".join(cells) + " |")
+            if lv != "none":
+                row.append(f"{_pooled(res):.3f} ({_pooled(res) - _pooled(base):+.3f})")
         lines.append("")
-    return "\n".join(lines)
+        summary.append(f"| {policy} | " + " | ".join(row) + " |")
+    head = 4  # title, blank, text, blank
+    return "\n".join(lines[:head] + summary + [""] + lines[head:])
 
 
 def main() -> int:

@@ -30,7 +30,14 @@ def run(args: argparse.Namespace) -> int:
         people = (f"recorded {', '.join([*replay.scenes, *replay.files])} (up to "
                   f"{world.human_capacity})" if replay.enabled else
                   f"{cfg.humans.count_min}-{cfg.humans.count_max}")
+        d = cfg.drift
+        drift = ""
+        if d.enabled:
+            parts = [f"{d.moved_fraction:.0%} moved {d.move_distance:g} m" if d.moved_fraction
+                     else "", f"{d.removed_fraction:.0%} removed" if d.removed_fraction else "",
+                     f"{d.unmapped_count} unmapped" if d.unmapped_count else ""]
+            drift = "  map drift: " + ", ".join(p for p in parts if p)
         print(f"{name:18s} humans {people}  "
               f"obstacles {cfg.obstacles.count_min}-{cfg.obstacles.count_max}  {where}  "
-              f"detection {cfg.sensors.detection_fov:g} deg")
+              f"detection {cfg.sensors.detection_fov:g} deg{drift}")
     return 0
