@@ -400,3 +400,20 @@ def test_seed_mean_curves_interpolate_within_each_run_and_group_by_network(tmp_p
     assert len(success_axis.collections) == 1  # one band: only HEIGHT has two seeds
     # the CLI: the flag needs several runs
     assert main(["plot-curve", str(runs[0]), "--mean-over-seeds"]) == 2
+
+
+def test_a_learning_curve_names_every_world_of_a_training_mix(tmp_path, monkeypatch):
+    """A mix entry is a share or a named world ({scenario, share, overrides}):
+    models/height_drift's run has both kinds."""
+    from heightnav.eval import plots
+
+    (tmp_path / "progress.csv").write_text(
+        "timesteps,success_rate,ep_reward_mean\n100,0.5,1.0\n200,0.6,2.0\n")
+    (tmp_path / "config.yaml").write_text(
+        "scenario: train\nmix:\n  drift: 0.25\n"
+        "  drift_heavy: {scenario: drift, share: 0.25, overrides: [drift.moved_fraction=0.5]}\n")
+    shown = {}
+    monkeypatch.setattr(plots, "save_figure", lambda fig, out: shown.setdefault("fig", fig))
+    plots.plot_learning_curve(tmp_path / "progress.csv", tmp_path / "c.png")
+    title = shown["fig"]._suptitle.get_text()
+    assert "'train' (50% of the envs) + 'drift' (25%), 'drift_heavy' (25%)" in title

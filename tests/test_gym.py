@@ -27,6 +27,17 @@ def test_check_env_passes_with_recorded_people():
         assert env.observation_space.contains(obs)
 
 
+def test_check_env_passes_with_map_drift_and_the_fused_point_cloud():
+    env = gymnasium.make("heightnav/CrowdNav-v0", scenario="drift",
+                         overrides=["sensors.point_cloud_source=fused",
+                                    "drift.unmapped_count=1", "sensors.lidar_dropout=0.05"])
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    for _ in range(20):
+        obs, *_ = env.step(4)
+        assert env.observation_space.contains(obs)
+
+
 def test_single_env_ends_and_requires_reset():
     env = gymnasium.make("heightnav/CrowdNav-v0", scenario="train",
                          overrides={"world.max_steps": 3}).unwrapped

@@ -71,8 +71,11 @@ def plot_learning_curve(run_csv: str | Path, out: str | Path,
         scenario, mix = data.get("scenario", scenario), data.get("mix") or {}
     title = f"Training on scenario {scenario!r}"
     if mix:
-        title += f" ({1 - sum(mix.values()):.0%} of the envs) + " + ", ".join(
-            f"{name!r} ({share:.0%})" for name, share in mix.items())
+        # an entry is a share, or a named world {scenario, share, overrides}
+        shares = {name: float(e["share"] if isinstance(e, dict) else e)
+                  for name, e in mix.items()}
+        title += f" ({1 - sum(shares.values()):.0%} of the envs) + " + ", ".join(
+            f"{name!r} ({share:.0%})" for name, share in shares.items())
     title += " (paper reward"
     title += ("; the reference curve uses its own reward variant)" if reference_csv
               else ")")

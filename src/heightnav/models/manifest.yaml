@@ -97,6 +97,26 @@ height_atrium:
     episodes: 500
     success:
       atrium: 0.992
+height_drift:
+  weights: height_drift.npz
+  sha256: 53c94b14185b0973ec0d322284f7f1aec7457ae6ea2faaf668ad1524721a0fdd
+  network: height
+  trained_on: train (a training mix)
+  env_steps: 6000640
+  seed: 0
+  weights_commit: uncommitted
+  card: models/height_drift/README.md
+  run: models/height_drift/run
+  run_commit: uncommitted
+  test:
+    records: models/height_drift/run/eval.json.gz
+    episodes: 500
+    success:
+      train: 0.878
+      less_crowded: 0.984
+      more_crowded: 0.754
+      less_constrained: 0.904
+      more_constrained: 0.86
 height_hallway:
   weights: height_hallway.npz
   sha256: 7ecb2bc95d482ca6ff9980b3c601b0c11cbbe354e6a77b960e7ac79dabb31d56
