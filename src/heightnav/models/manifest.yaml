@@ -104,10 +104,10 @@ height_drift:
   trained_on: train (a training mix)
   env_steps: 6000640
   seed: 0
-  weights_commit: uncommitted
+  weights_commit: cbea7e5
   card: models/height_drift/README.md
   run: models/height_drift/run
-  run_commit: uncommitted
+  run_commit: cbea7e5
   test:
     records: models/height_drift/run/eval.json.gz
     episodes: 500
