@@ -417,3 +417,17 @@ def test_a_learning_curve_names_every_world_of_a_training_mix(tmp_path, monkeypa
     plots.plot_learning_curve(tmp_path / "progress.csv", tmp_path / "c.png")
     title = shown["fig"]._suptitle.get_text()
     assert "'train' (50% of the envs) + 'drift' (25%), 'drift_heavy' (25%)" in title
+
+
+def test_eval_on_the_validation_split_runs_the_seeds_training_validates_on():
+    from heightnav.eval.evaluate import evaluate
+    from heightnav.seeds import TEST_SEED_BASE, VALIDATION_SEED_BASE
+
+    val = evaluate("goal_seeker", "train", episodes=3, progress=False, split="validation")
+    test = evaluate("goal_seeker", "train", episodes=3, progress=False)
+    seeds = [r["seed"] for r in val["scenarios"]["train"]["records"]]
+    assert sorted(seeds) == [VALIDATION_SEED_BASE + k for k in range(3)]
+    assert val["split"] == "validation" and "split" not in test
+    assert min(r["seed"] for r in test["scenarios"]["train"]["records"]) == TEST_SEED_BASE
+    with pytest.raises(ValueError, match="split"):
+        evaluate("goal_seeker", "train", episodes=3, progress=False, split="training")

@@ -32,6 +32,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="test episodes per scenario")
     e.add_argument("--seed-offset", type=argtypes.integer(0), default=0,
                    help="test seeds are TEST_SEED_BASE + offset + k (never used in training)")
+    e.add_argument("--split", default="test", choices=["test", "validation"],
+                   help="which seeds: test (reported numbers) or validation (the seeds "
+                        "training validates on: choose recipes and checkpoints there)")
     e.add_argument("--num-envs", type=argtypes.positive, default=50,
                    help="episodes run in parallel")
     e.add_argument("--threads", type=argtypes.positive, default=None,
@@ -86,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
                        num_envs=args.num_envs, progress=not args.no_progress,
                        on_scenario=partial if args.json else None, device=args.device,
                        threads=threads, allow_fallbacks=args.allow_fallbacks,
-                       runtime=args.runtime, overrides=args.set)
+                       runtime=args.runtime, overrides=args.set, split=args.split)
     if args.checkpoints:
         results["selection"] = scores
     if args.name:

@@ -20,7 +20,7 @@ from ..config import scenario_names
 from ..core.metrics import SEVERE_FALLBACKS, summarize
 from ..extras import has_torch, is_torch_module, require_torch
 from ..policies.episodes import run_episodes
-from ..seeds import TEST_SEED_BASE
+from ..seeds import TEST_SEED_BASE, VALIDATION_SEED_BASE
 
 # scenarios of the paper's Table II
 TABLE_SCENARIOS = ("train", "less_crowded", "more_crowded", "less_constrained",
@@ -138,7 +138,8 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
              seed_offset: int = 0, num_envs: int = 50, progress: bool = True,
              on_scenario=None, device: str = "cpu",
              threads: int | None = EVAL_THREADS, allow_fallbacks: bool = False,
-             runtime: str = "auto", overrides: list[str] | None = None) -> dict[str, Any]:
+             runtime: str = "auto", overrides: list[str] | None = None,
+             split: str = "test") -> dict[str, Any]:
     """Metrics per scenario plus per-episode records; ``on_scenario(results)`` is called
     after each finished scenario (e.g. to write partial results). ``device`` (cpu, cuda,
     auto) is where a network runs; planners and the simulator run on the CPU.
@@ -148,14 +149,20 @@ def evaluate(policy: str, scenarios: list[str] | str = "train", episodes: int = 
     (:func:`check_placements`) unless ``allow_fallbacks``. ``runtime``: how a trained
     network runs (``policies.spec.RUNTIMES``: torch where installed, else NumPy).
     ``overrides``: scenario settings applied to every scenario (``"drift.moved_fraction=
-    0.3"``), recorded in the results."""
+    0.3"``), recorded in the results. ``split``: ``test`` seeds (the numbers to report)
+    or ``validation`` seeds (those training validates on: for choosing), recorded too."""
     with eval_threads(threads):
         return _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress,
-                         on_scenario, device, allow_fallbacks, runtime, overrides or [])
+                         on_scenario, device, allow_fallbacks, runtime, overrides or [],
+                         split)
+
+
+SPLIT_BASES = {"test": TEST_SEED_BASE, "validation": VALIDATION_SEED_BASE}
 
 
 def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_scenario,
-              device, allow_fallbacks=False, runtime="auto", overrides=()) -> dict[str, Any]:
+              device, allow_fallbacks=False, runtime="auto", overrides=(),
+              split="test") -> dict[str, Any]:
     dev = _device(device)
     if isinstance(scenarios, str):
         scenarios = scenario_list(scenarios)
@@ -165,11 +172,15 @@ def _evaluate(policy, scenarios, episodes, seed_offset, num_envs, progress, on_s
         raise ValueError(f"--seed-offset {seed_offset}: test seeds must stay in "
                          f"[0, {MAX_TEST_SEEDS}) past TEST_SEED_BASE, away from training "
                          "and validation seeds")
-    seeds = TEST_SEED_BASE + int(seed_offset) + np.arange(episodes)
+    if split not in SPLIT_BASES:
+        raise ValueError(f"split {split!r}: one of {', '.join(SPLIT_BASES)}")
+    seeds = SPLIT_BASES[split] + int(seed_offset) + np.arange(episodes)
     results: dict[str, Any] = {"policy": policy, "episodes_per_scenario": episodes,
                                "seed_offset": seed_offset, "scenarios": {}}
     if overrides:
         results["overrides"] = list(overrides)
+    if split != "test":
+        results["split"] = split
     for name in scenarios:
         if name not in scenario_names() and not Path(name).exists():
             raise FileNotFoundError(f"scenario {name!r}: not shipped and no such file")
