@@ -387,3 +387,8 @@
   find: "            if self.scan_arrival is None or now - self.scan_arrival > self.stale_s:"
   replace: "            if self.scan_arrival is None:"
   tests: [tests/test_ros.py]
+- id: viewer-hides-the-map
+  file: src/heightnav/viz/viewer.html
+  find: "      for (const o of w.map_obstacles) { poly(o); ctx.stroke(); }\n"
+  replace: ""
+  tests: [tests/test_viewer.py]

@@ -215,3 +215,20 @@ def test_viewer_page_in_headless_chromium(episodes, tmp_path):
         assert b.evaluate("performance.getEntriesByType('resource').length") == 0
         assert b.console_errors() == []
         assert b.evaluate("document.title") == "test </script> title"
+
+
+def test_a_drifted_episode_records_the_robots_map_and_the_page_draws_it(tmp_path):
+    """Under map drift the recording holds the map beside the true obstacles, and the
+    viewer draws it (dashed, in its own colour)."""
+    eps = viewer.record("goal_seeker", "drift", [3], overrides=["drift.moved_fraction=1.0"])
+    world = eps[0]["world"]
+    assert len(world["map_obstacles"]) == len(world["obstacles"])
+    assert world["map_obstacles"] != world["obstacles"]  # every obstacle moved
+    assert "map_obstacles" not in viewer.record("goal_seeker", "train", [3])[0]["world"]
+    if chromium is None:
+        return
+    page = viewer.write_page(eps, tmp_path / "drift.html", "drift")
+    with Browser(chromium) as b:
+        b.navigate(page.resolve().as_uri())
+        assert b.evaluate("window.heightnavViewer.ready") is True
+        assert len(_robot_pixels(b.screenshot(), "#1f3b8c")) > 50  # the map's outlines

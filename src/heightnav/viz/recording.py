@@ -202,7 +202,7 @@ def episode_static(env: Any) -> dict[str, Any]:
     s, cfg = env.state, env.cfg
     H = env.max_humans
     obstacles = [s.verts[0, 4 * k:4 * k + 4].round(4).tolist() for k in range(int(s.n_rects[0]))]
-    return {
+    static = {
         "arena_size": float(cfg.world.arena_size),
         "time_step": float(cfg.world.time_step),
         "robot_radius": float(cfg.robot.radius),
@@ -217,6 +217,10 @@ def episode_static(env: Any) -> dict[str, Any]:
         "detection_range": float(cfg.sensors.detection_range_max),
         "actions": _action_table(env),
     }
+    if cfg.drift.enabled:  # the robot's map, where it can differ from the world
+        static["map_obstacles"] = [s.map_verts[0, 4 * k:4 * k + 4].round(4).tolist()
+                                   for k in range(int(s.n_map_rects[0]))]
+    return static
 
 
 def _action_table(env: Any) -> list[str]:
