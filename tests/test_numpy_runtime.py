@@ -142,3 +142,31 @@ def test_numpy_masked_softmax_equals_torch_s_including_rows_with_nothing_visible
     want = masked_softmax(torch.from_numpy(scores), torch.from_numpy(mask)).numpy()
     np.testing.assert_allclose(got, want, atol=1e-6)
     assert not got[:5].any() and np.allclose(got[5:].sum(-1)[mask[5:].any(-1)], 1.0)
+
+
+@pytest.mark.parametrize("kwargs", [
+    {"pad_fill": 15.0, "temperature": "edges", "carry_padding": True},
+    {"temperature": "edges"}, {"carry_padding": True}, {"pad_fill": 15.0}],
+    ids=["authors", "temperature", "carry", "fill"])
+def test_the_numpy_dsrnn_equals_torch_in_the_authors_form(kwargs):
+    """DS-RNN's switches back to the authors' form (issue 42) run on both runtimes."""
+    from heightnav.policies import make
+
+    torch.manual_seed(1)  # random weights: no trained DS-RNN of this form exists yet
+    net = make("dsrnn", scenario="train", **kwargs).eval()
+    weights = {k: v.detach().numpy() for k, v in net.state_dict().items()}
+    env = resolve("goal_seeker", "train", overrides=["sensors.obstacle_vertices=true"],
+                  num_envs=ENVS, autoreset=True).env
+    runtime = numpy_network("dsrnn", weights, kwargs, env.cfg)
+    obs, _ = env.reset(seeds=np.arange(ENVS) + 7)
+    h_torch, h_np = net.initial_state(ENVS), runtime.initial_state(ENVS)
+    start = np.ones(ENVS, bool)
+    for _ in range(12):
+        with torch.no_grad():
+            ref = net(obs_to_tensors(obs, net.obs_keys), h_torch, torch.as_tensor(start))
+        out = runtime.step(obs, h_np, start)
+        for got, want in ((out.logits, ref.logits), (out.value, ref.value),
+                          (out.state, ref.state)):
+            np.testing.assert_allclose(got, want.numpy(), rtol=1e-5, atol=1e-5)
+        h_torch, h_np, start = ref.state, out.state, np.zeros(ENVS, bool)
+        obs, *_ = env.step(ref.logits.argmax(-1).numpy())

@@ -1,5 +1,7 @@
 """Networks: masks and padding, permutation invariance, recurrence, gradients, dtypes."""
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -112,10 +114,16 @@ def test_dsrnn_keeps_no_edge_state_for_padding_and_padding_never_reaches_later_s
     assert spatial.abs().sum(-1)[slots].min() > 0 and not spatial[~slots].any()
 
 
-def test_dsrnn_sequence_equals_stepping_while_slots_come_and_go():
+DSRNN_AUTHORS = {"pad_fill": 15.0, "temperature": "edges", "carry_padding": True}
+"""DS-RNN as the authors have it: every mend switched back (issue 42's faithful row)."""
+
+
+@pytest.mark.parametrize("kwargs", [{}, DSRNN_AUTHORS, {"carry_padding": True}],
+                         ids=["ours", "authors", "carry_only"])
+def test_dsrnn_sequence_equals_stepping_while_slots_come_and_go(kwargs):
     # humans entering and leaving detection every step, and an episode start: the
     # sequence path must reset exactly the edge states the stepping path resets
-    net = _net("dsrnn")
+    net = _net("dsrnn", **kwargs)
     rng = np.random.default_rng(7)
     base = _with_humans(_obs(net, batch=4), 11, rng)
     t_len = 5
@@ -134,6 +142,37 @@ def test_dsrnn_sequence_equals_stepping_while_slots_come_and_go():
             logits.append(step.logits)
     torch.testing.assert_close(out.logits, torch.stack(logits), rtol=1e-4, atol=1e-5)
     torch.testing.assert_close(out.state, h, rtol=1e-4, atol=1e-5)
+
+
+def test_dsrnn_in_the_authors_form_attends_to_padding_and_carries_its_states():
+    """Each switch back to the authors' form does what it says: the padded slots hold
+    15s and get attention weight (their score scale grows with the slot count), and their
+    edge states go on; ours masks them out and zeroes them."""
+    from heightnav.policies.catalog import dsrnn_score_scale
+
+    rng = np.random.default_rng(4)
+    ours, theirs = _net("dsrnn"), _net("dsrnn", **DSRNN_AUTHORS)
+    obs = _with_humans(_obs(ours), 4, rng)
+    pad = torch.cat([~obs["human_mask"], ~obs["obstacle_vertex_mask"]], dim=1)
+    assert pad.any()
+    for net in (ours, theirs):
+        h = net.initial_state(8)
+        for _ in range(2):
+            h = _step(net, obs, h).state
+        weights = torch.cat([net.last_attention["rh"], net.last_attention["obstacles"]], 1)
+        _, _, spatial = net._split(h)
+        if net is ours:
+            assert not weights[pad].any() and not spatial[pad].any()
+        else:
+            assert (weights[pad] > 0).all() and (spatial[pad].abs().sum(-1) > 0).all()
+    # the padding's inputs are the authors' 15s: other padded values change nothing
+    noisy = {k: v.clone() for k, v in obs.items()}
+    noisy["humans"][~obs["human_mask"]] = 123.0
+    torch.testing.assert_close(_step(theirs, noisy).logits, _step(theirs, obs).logits)
+    assert dsrnn_score_scale("edges", 30, 128) == pytest.approx(30 / math.sqrt(128))
+    assert dsrnn_score_scale("sqrt", 30, 128) == pytest.approx(1 / math.sqrt(128))
+    with pytest.raises(ValueError, match="temperature"):
+        _net("dsrnn", temperature="hot")
 
 
 def test_dsrnn_circles_skipping_all_padding_slots_changes_nothing_but_the_work():

@@ -20,8 +20,6 @@ world coordinates) are produced by the A* / pure-pursuit planners.
 
 from __future__ import annotations
 
-import math
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
@@ -39,7 +37,7 @@ from .base import (
     robot_frame,
     robot_human_attention,
 )
-from .catalog import NETWORK_SENSORS
+from .catalog import DSRNN_TEMPERATURES, NETWORK_SENSORS, dsrnn_score_scale
 from .gru import MaskedGRU
 
 
@@ -180,6 +178,10 @@ class DSRNN(RecurrentActorCritic):
     Mended, not copied: padded slots are masked (the authors fill them with 15 and
     attend to them), scores are scaled by 1/sqrt(d) (theirs by num_edges/sqrt(d), which
     changes with the padding), and a slot's edge state is zeroed while it is padding.
+    Each mend has a switch back to the authors' form (issue 42's faithful row, and one
+    mend at a time to attribute the gap): ``pad_fill=15.0`` fills the padded slots' inputs
+    (robot frame) with it and attends to them; ``temperature="edges"`` scales the scores by
+    num_edges / sqrt(d); ``carry_padding=True`` lets a padded slot's edge state go on.
 
     The recurrent state is node | temporal edge | one state per spatial slot, so
     ``hidden_size`` (the state width storage and export use) is
@@ -192,8 +194,14 @@ class DSRNN(RecurrentActorCritic):
     def __init__(self, scenario: str | ScenarioConfig = "train", node_rnn_size: int = 128,
                  edge_rnn_size: int = 128, edge_embed_size: int = 64,
                  node_embed_size: int = 64, attention_size: int = 128,
-                 head_sizes: tuple[int, ...] = (256, 256)) -> None:
+                 head_sizes: tuple[int, ...] = (256, 256), pad_fill: float | None = None,
+                 temperature: str = "sqrt", carry_padding: bool = False) -> None:
         super().__init__(scenario, node_rnn_size, head_sizes)
+        if temperature not in DSRNN_TEMPERATURES:
+            raise ValueError(f"temperature={temperature!r}: one of "
+                             f"{', '.join(DSRNN_TEMPERATURES)}")
+        self.pad_fill = None if pad_fill is None else float(pad_fill)
+        self.temperature, self.carry_padding = temperature, bool(carry_padding)
         self.node_rnn_size, self.edge_rnn_size = int(node_rnn_size), int(edge_rnn_size)
         self.human_to_edge = init_linear(nn.Linear(4, 8))  # to the obstacles' 8 numbers
         self.spatial_embed = mlp([8, edge_embed_size])
@@ -235,9 +243,14 @@ class DSRNN(RecurrentActorCritic):
         dt = self.param_dtype
         robot_node = torch.cat([feats, robot_raw[:, :2]], dim=-1).to(dt)
         temporal = feats[:, 3:5].to(dt)  # v, w
-        spatial = torch.cat([self.human_to_edge(humans.to(dt)),
-                             corners.reshape(n, self.num_obstacles, 8).to(dt)], dim=1)
+        corners = corners.reshape(n, self.num_obstacles, 8)
         mask = torch.cat([obs["human_mask"].bool(), obs["obstacle_vertex_mask"].bool()], dim=1)
+        if self.pad_fill is not None:  # the authors' observation: padding is a value
+            humans = torch.where(obs["human_mask"].bool()[..., None], humans,
+                                 torch.full_like(humans, self.pad_fill))
+            corners = torch.where(obs["obstacle_vertex_mask"].bool()[..., None], corners,
+                                  torch.full_like(corners, self.pad_fill))
+        spatial = torch.cat([self.human_to_edge(humans.to(dt)), corners.to(dt)], dim=1)
         return robot_node, temporal, spatial, mask
 
     def _split(self, state: Tensor) -> tuple[Tensor, Tensor, Tensor]:
@@ -250,8 +263,10 @@ class DSRNN(RecurrentActorCritic):
         value is the edge state itself, as in the authors' network."""
         query = self.attention_temporal(temporal)
         key = self.attention_spatial(spatial)
-        scores = (key * query[:, None, :]).sum(-1) / math.sqrt(query.shape[-1])
-        weights = masked_softmax(scores, mask)
+        scores = (key * query[:, None, :]).sum(-1) * dsrnn_score_scale(
+            self.temperature, spatial.shape[1], query.shape[-1])
+        weights = masked_softmax(scores, mask if self.pad_fill is None
+                                 else torch.ones_like(mask))
         self._keep_attention({"rh": weights[:, :self.num_humans].detach(),
                               "obstacles": weights[:, self.num_humans:].detach()})
         return (weights[..., None] * spatial).sum(1)
@@ -277,7 +292,8 @@ class DSRNN(RecurrentActorCritic):
         node_h = self.node_gru.step(self._node_input(robot_node, temporal_h, attended),
                                     node_h.to(attended.dtype))
         logits, value = self._heads(node_h)
-        spatial_h = spatial_h * mask[..., None].to(spatial_h.dtype)  # padding keeps no state
+        if not self.carry_padding:
+            spatial_h = spatial_h * mask[..., None].to(spatial_h.dtype)  # padding: no state
         new_state = torch.cat([node_h, temporal_h.to(node_h.dtype),
                                spatial_h.flatten(1).to(node_h.dtype)], dim=-1)
         return PolicyOutput(logits, value, new_state)
@@ -299,6 +315,8 @@ class DSRNN(RecurrentActorCritic):
         # a slot's state goes on only where it held an edge at the step before (the
         # state given for step 0 has its padding zeroed already)
         valid = mask.view(t_len, batch, slots).float()
+        if self.carry_padding:  # the authors': every slot's state goes on
+            valid = torch.ones_like(valid)
         held = torch.cat([torch.ones_like(valid[:1]), valid[:-1]])
         keep_spatial = (keep * held).reshape(t_len, batch * slots, 1)
         x_spatial = self.spatial_gru.project(self.spatial_embed(spatial_in))

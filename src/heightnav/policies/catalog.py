@@ -5,6 +5,7 @@ NumPy runtime (:mod:`heightnav.policies.numpy_nets`) both read it."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 HEIGHT_SWITCHES: dict[str, dict[str, bool]] = {
@@ -18,6 +19,15 @@ HEIGHT_SWITCHES: dict[str, dict[str, bool]] = {
 PADDING_VALUE = 15.0
 """What the authors' observation puts in an empty human slot (every component):
 HEIGHT's ``sum_padding`` ablation."""
+
+DSRNN_TEMPERATURES = ("sqrt", "edges")
+"""DS-RNN's attention scale: 1 / sqrt(d) (ours), or num_edges / sqrt(d) (the authors')."""
+
+
+def dsrnn_score_scale(temperature: str, num_edges: int, size: int) -> float:
+    """What DS-RNN's attention scores are multiplied by (one home: torch and NumPy)."""
+    return (num_edges if temperature == "edges" else 1.0) / math.sqrt(size)
+
 
 NETWORK_SENSORS: dict[str, dict[str, Any]] = {
     "dsrnn": {"sensors.obstacle_vertices": True},

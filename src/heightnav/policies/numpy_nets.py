@@ -21,7 +21,7 @@ import numpy as np
 from ..config import ScenarioConfig
 from ..sim.actions import N_ACTIONS
 from ..sim.world import World, build_world
-from .catalog import HEIGHT_SWITCHES, PADDING_VALUE
+from .catalog import HEIGHT_SWITCHES, PADDING_VALUE, dsrnn_score_scale
 from .numpy_height import EXPORT_FORMAT, NumpyHeightPolicy
 from .runtime import PolicyStep
 
@@ -318,6 +318,10 @@ class NumpyDSRNN(NumpyNetwork):
                                      weights.linear("node_gru.hidden"))
         self.node_size = self.node_h[0].shape[0]
         self.edge_size = self.spatial_h[0].shape[0]
+        fill = kwargs.get("pad_fill")
+        self.pad_fill = None if fill is None else float(fill)
+        self.temperature = kwargs.get("temperature", "sqrt")
+        self.carry_padding = bool(kwargs.get("carry_padding", False))
         self.fit_scenario(cfg)
 
     def fit_scenario(self, scenario: ScenarioConfig | World) -> None:
@@ -339,8 +343,11 @@ class NumpyDSRNN(NumpyNetwork):
         feats, humans = _robot_frame(robot_raw, o["humans"])
         corners = _points_in_robot_frame(
             robot_raw, o["obstacle_vertices"].reshape(n, self.num_obstacles * 4, 2), False)
-        spatial_in = np.concatenate([_affine(humans, self.human_to_edge),
-                                     corners.reshape(n, self.num_obstacles, 8)], axis=1)
+        corners = corners.reshape(n, self.num_obstacles, 8)
+        if self.pad_fill is not None:  # the authors' observation: padding is a value
+            humans = np.where(o["human_mask"][..., None], humans, self.pad_fill)
+            corners = np.where(o["obstacle_vertex_mask"][..., None], corners, self.pad_fill)
+        spatial_in = np.concatenate([_affine(humans, self.human_to_edge), corners], axis=1)
         mask = np.concatenate([o["human_mask"], o["obstacle_vertex_mask"]], axis=1)
         keep = ~np.broadcast_to(np.asarray(episode_start, bool), (n,))
         state = np.asarray(state, np.float32) * keep[:, None]
@@ -354,8 +361,9 @@ class NumpyDSRNN(NumpyNetwork):
                               self.spatial_h).reshape(n, self.num_spatial, edge)
         query = _affine(temporal_h, self.attention_temporal)
         key = _affine(spatial_h, self.attention_spatial)
-        wts = _masked_softmax((key * query[:, None, :]).sum(-1) / math.sqrt(query.shape[-1]),
-                              mask)
+        scale = dsrnn_score_scale(self.temperature, self.num_spatial, query.shape[-1])
+        wts = _masked_softmax((key * query[:, None, :]).sum(-1) * scale,
+                              mask if self.pad_fill is None else np.ones_like(mask))
         self.last_attention = {"rh": wts[:, :self.num_humans],
                                "obstacles": wts[:, self.num_humans:]}
         attended = (wts[..., None] * spatial_h).sum(1)
@@ -366,7 +374,8 @@ class NumpyDSRNN(NumpyNetwork):
             axis=-1), self.node_in)
         node_h = _gru_step(x_node, node_h, self.node_h)
         logits, value = self._heads(node_h)
-        spatial_h = spatial_h * mask[..., None]  # padding keeps no state
+        if not self.carry_padding:
+            spatial_h = spatial_h * mask[..., None]  # padding keeps no state
         new_state = np.concatenate([node_h, temporal_h, spatial_h.reshape(n, -1)], axis=-1)
         return PolicyStep(logits.astype(np.float32), value.astype(np.float32),
                           new_state.astype(np.float32))
