@@ -392,3 +392,8 @@
   find: "      for (const o of w.map_obstacles) { poly(o); ctx.stroke(); }\n"
   replace: ""
   tests: [tests/test_viewer.py]
+- id: dsrnn-authors-form-still-masks
+  file: src/heightnav/policies/baselines.py
+  find: "        weights = masked_softmax(scores, mask if self.pad_fill is None\n                                 else torch.ones_like(mask))"
+  replace: "        weights = masked_softmax(scores, mask)"
+  tests: [tests/test_policies.py]
