@@ -31,12 +31,18 @@ def test_numpy_runtime_equals_the_torch_network_on_recorded_observations(name):
     for model in (net, runtime):
         if hasattr(model, "fit_scenario"):
             model.fit_scenario(r.scenario)
-    env = PlannerObservations.for_policy(r.env, net)
-    obs, _ = env.reset(seeds=np.arange(ENVS) + 40)
+    _drive_both(net, runtime, PlannerObservations.for_policy(r.env, net), seed=40)
+
+
+def _drive_both(net, runtime, env, seed, steps=STEPS):
+    """Step the torch network and its NumPy runtime side by side through the episodes
+    the torch network drives (an episode start with a live state half way): logits,
+    values and states within 1e-5, the same greedy action."""
+    obs, _ = env.reset(seeds=np.arange(ENVS) + seed)
     h_torch, h_np = net.initial_state(ENVS), runtime.initial_state(ENVS)
     start = np.ones(ENVS, bool)
-    for k in range(STEPS):
-        if k == STEPS // 2:
+    for k in range(steps):
+        if k == steps // 2:
             start[::2] = True  # an episode start with a live state: the reset path
         with torch.no_grad():
             ref = net(obs_to_tensors(obs, net.obs_keys), h_torch, torch.as_tensor(start))
@@ -157,16 +163,4 @@ def test_the_numpy_dsrnn_equals_torch_in_the_authors_form(kwargs):
     weights = {k: v.detach().numpy() for k, v in net.state_dict().items()}
     env = resolve("goal_seeker", "train", overrides=["sensors.obstacle_vertices=true"],
                   num_envs=ENVS, autoreset=True).env
-    runtime = numpy_network("dsrnn", weights, kwargs, env.cfg)
-    obs, _ = env.reset(seeds=np.arange(ENVS) + 7)
-    h_torch, h_np = net.initial_state(ENVS), runtime.initial_state(ENVS)
-    start = np.ones(ENVS, bool)
-    for _ in range(12):
-        with torch.no_grad():
-            ref = net(obs_to_tensors(obs, net.obs_keys), h_torch, torch.as_tensor(start))
-        out = runtime.step(obs, h_np, start)
-        for got, want in ((out.logits, ref.logits), (out.value, ref.value),
-                          (out.state, ref.state)):
-            np.testing.assert_allclose(got, want.numpy(), rtol=1e-5, atol=1e-5)
-        h_torch, h_np, start = ref.state, out.state, np.zeros(ENVS, bool)
-        obs, *_ = env.step(ref.logits.argmax(-1).numpy())
+    _drive_both(net, numpy_network("dsrnn", weights, kwargs, env.cfg), env, seed=7, steps=12)
