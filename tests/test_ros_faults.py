@@ -31,21 +31,21 @@ def _stamp(header, t):
     header.stamp.sec, header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9)) % 10**9
 
 
-def _start_node(tmp_path, domain, *ros_args, policy=None):
+def _start_node(tmp_path, domain, *ros_args, policy=None, cli_args=()):
     world = tmp_path / "world.json"
     world.write_text(json.dumps({"rects": [[3.0, 3.0, 0.5, 0.5, 0.0]], "arena_half": 6.0}))
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     return subprocess.Popen([*CLI, "--policy", str(policy or CKPT), "--world", str(world),
-                             "--duration", "60", "--ros-args", "-p", f"stale_timeout:={STALE}",
-                             *ros_args], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                             "--duration", "60", *cli_args, "--ros-args",
+                             "-p", f"stale_timeout:={STALE}", *ros_args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 class Feeder:
     """A test-side node: publishes goal, odometry and detections at 10 Hz with a chosen
     fault, and records every cmd_vel with its arrival time."""
 
-    def __init__(self, domain, sim_time=None):
+    def __init__(self, domain, sim_time=None, scan=False):
         os.environ["ROS_DOMAIN_ID"] = str(domain)
         rclpy.init()
         self.node = rclpy.create_node("heightnav_test_feeder")
@@ -60,6 +60,12 @@ class Feeder:
         self.odom = self.node.create_publisher(Odometry, "odom", 10)
         self.people = self.node.create_publisher(PoseArray, "people", 10)
         self.goal = self.node.create_publisher(PoseStamped, "goal", 10)
+        self.scan = None
+        if scan:  # a 360-beam LiDAR scan (the node's --point-cloud scan)
+            from sensor_msgs.msg import LaserScan
+
+            self.scan = self.node.create_publisher(LaserScan, "scan", 10)
+            self._scan_type = LaserScan
         self.cmds = []
         self.node.create_subscription(Twist, "cmd_vel", lambda m: self.cmds.append(
             (time.monotonic(), m.linear.x, m.angular.z)), 10)
@@ -99,6 +105,14 @@ class Feeder:
             bad = Pose()
             bad.position.x, bad.position.y = math.nan, 1.0
             people.poses.append(bad)
+        if self.scan is not None and fault != "scan_stops":
+            scan = self._scan_type()
+            _stamp(scan.header, now - 100.0 if fault == "old_scan" else now)
+            scan.header.frame_id = "base_scan"
+            scan.angle_min, scan.range_min, scan.range_max = 0.0, 0.0, 25.0
+            scan.angle_increment = 0.0 if fault == "malformed_scan" else 2 * math.pi / 360
+            scan.ranges = [4.0] * 360
+            self.scan.publish(scan)
         # a flood: 50 detection messages per 0.1 s (bounded: the test runs 2 s)
         for _ in range(50 if fault == "flood_without_odometry" else 1):
             self.people.publish(people)
@@ -121,14 +135,21 @@ FAULTS = ["lagging_odometry", "future_detections", "future_odometry", "old_stamp
           "odometry_wrong_frame", "detections_wrong_frame", "flood_without_odometry"]
 
 
-@pytest.mark.parametrize("fault", FAULTS)
+SCAN_FAULTS = ["scan_stops", "malformed_scan", "old_scan"]
+"""Faults of the LiDAR scan when it is the point cloud (``--point-cloud scan``)."""
+
+
+@pytest.mark.parametrize("fault", FAULTS + SCAN_FAULTS)
 def test_node_publishes_zero_within_the_watchdog_period(tmp_path, fault):
-    domain = 60 + FAULTS.index(fault) + os.getpid() % 20
+    scan = fault in SCAN_FAULTS
+    domain = (40 + 3 * SCAN_FAULTS.index(fault) + os.getpid() % 3 if scan
+              else 60 + FAULTS.index(fault) + os.getpid() % 20)
     # odometry that stops arriving under a frozen simulated clock: its stamps stay
     # current on that clock, so only the arrival-time rule can notice
     sim = fault == "odometry_stops"
-    node = _start_node(tmp_path, domain, *(["-p", "use_sim_time:=true"] if sim else []))
-    feeder = Feeder(domain, sim_time=1000.0 if sim else None)
+    node = _start_node(tmp_path, domain, *(["-p", "use_sim_time:=true"] if sim else []),
+                       cli_args=["--point-cloud", "scan"] if scan else [])
+    feeder = Feeder(domain, sim_time=1000.0 if sim else None, scan=scan)
     try:
         # wait until the node drives on good input (its first commands)
         deadline = time.monotonic() + 60
