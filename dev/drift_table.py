@@ -112,7 +112,9 @@ def table(out: Path) -> str:
                   + (f"; `--set {' '.join(extra)}`" if extra else "") + ")", "",
                   "| drift | " + " | ".join(scenarios) + " |",
                   "|---|" + "---|" * len(scenarios)]
-        row = [f"{_pooled(base):.3f}"]
+        row = [f"{_pooled(base):.3f}"] + [
+            f"{_pooled(results[lv]):.3f} ({_pooled(results[lv]) - _pooled(base):+.3f})"
+            if lv in results else "-" for lv in list(LEVELS)[1:]]
         for lv, res in results.items():
             cells = []
             for sc in scenarios:
@@ -127,8 +129,6 @@ def table(out: Path) -> str:
                     cell += f" / {pair['difference']:+.3f} (p {p:.2g})"
                 cells.append(cell)
             lines.append(f"| {LEVEL_TEXT[lv]} | " + " | ".join(cells) + " |")
-            if lv != "none":
-                row.append(f"{_pooled(res):.3f} ({_pooled(res) - _pooled(base):+.3f})")
         lines.append("")
         summary.append(f"| {policy} | " + " | ".join(row) + " |")
     head = 4  # title, blank, text, blank

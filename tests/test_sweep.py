@@ -439,3 +439,18 @@ def test_the_table2_sweep_keeps_the_recipe_its_rows_were_trained_with():
     assert Path(spec["base"]).name == "height_2026-12.yaml"
     assert _same_sweep(spec) == _same_sweep(load_spec(root / "training" / "table2_sweep"
                                                       / "sweep.yaml"))
+
+
+def test_a_grid_over_whole_kwargs_dicts_names_each_trial_by_its_pairs(tmp_path):
+    """A grid over whole policy_kwargs dicts (one mend at a time) names each trial by its
+    key=value pairs, {} as 'defaults', and passes each dict on unchanged."""
+    from heightnav.sweep import load_spec, trials
+
+    _base(tmp_path)
+    kwargs = [{"hh_heads": 2, "human_embed_size": 32}, {}]  # the helper sorts keys
+    grid = trials(load_spec(_spec(tmp_path, {"policy": ["height"],
+                                             "set": {"policy_kwargs": kwargs}})), tmp_path)
+    assert [t.name for t in grid] == [
+        "height-policy_kwargs=hh_heads=2,human_embed_size=32", "height-policy_kwargs=defaults"]
+    for t, kw in zip(grid, kwargs, strict=True):
+        assert f"policy_kwargs={json.dumps(kw)}" in t.overrides

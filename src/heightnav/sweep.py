@@ -171,7 +171,11 @@ def _yaml_value(v: Any) -> str:
 
 
 def _name_part(key: str, value: Any) -> str:
-    text = str(value).replace("/", "_").replace(" ", "")
+    if isinstance(value, dict):  # policy_kwargs and the like: key=value pairs, no braces
+        text = ",".join(f"{k}={v}" for k, v in value.items()) or "defaults"
+    else:
+        text = str(value)
+    text = text.replace("/", "_").replace(" ", "")
     if key == "policy":
         return text
     if key == "seed":
