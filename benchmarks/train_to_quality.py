@@ -1,7 +1,7 @@
 """Time to quality: how long a training recipe takes to reach a validation success rate.
 
     python benchmarks/train_to_quality.py OUT --recipe height_2026-12 --recipe height \
-        --seeds 0 1 --budget 2e7 [--eval-every-steps 1e6] [--eval-episodes 200]
+        --seeds 0 1 [--eval-every-steps 1e6] [--eval-episodes 200] [--only-train NAME]
 
 For each recipe (a shipped training config's name or a YAML path) and seed it trains a
 run in ``OUT/<recipe>-seed<k>/`` (``heightnav train``; an existing folder is resumed, so
@@ -15,7 +15,9 @@ reports per recipe:
       side by side with every other recipe in this run (``--speed-rounds`` alternating
       rounds of ``heightnav.bench.time_train``, each in a fresh process), so that a busy
       machine slows every recipe alike and decides nothing;
-  (c) the final validation success at the budget;
+  (c) the final validation success at the recipe's budget (its own ``total_steps``: the
+      learning-rate schedule anneals over it, so it is part of the recipe and is never
+      overridden here);
   (d) env steps per second.
 
 Writes ``OUT/curves.csv`` (recipe, seed, env steps, estimated wall seconds, success),
@@ -81,9 +83,17 @@ def measure_speed(recipes: list[str], rounds: int, updates: int) -> dict[str, fl
     return {r: statistics.median(v) for r, v in fps.items()}
 
 
-def train_run(recipe: str, seed: int, out: Path, budget: int, eval_every_steps: int,
+def recipe_budget(recipe: str) -> int:
+    """The recipe's own training budget (env steps): its learning-rate schedule's end."""
+    from heightnav.rl.config import load_train_config
+
+    return load_train_config(recipe).total_steps
+
+
+def train_run(recipe: str, seed: int, out: Path, eval_every_steps: int,
               eval_episodes: int) -> Path:
-    """Train (or resume) one run of the benchmark; returns its folder."""
+    """Train (or resume) one run of the benchmark to the recipe's own budget; returns its
+    folder."""
     from heightnav.rl.config import load_train_config
 
     run = out / f"{_recipe_name(recipe)}-seed{seed}"
@@ -91,9 +101,9 @@ def train_run(recipe: str, seed: int, out: Path, budget: int, eval_every_steps: 
     batch = cfg.num_envs * cfg.rollout_steps
     every = max(1, round(eval_every_steps / batch))  # the same env-step interval
     base = [sys.executable, "-m", "heightnav.cli", "train", "--no-progress"]
-    sets = [f"total_steps={budget}", f"eval_every={every}", f"eval_episodes={eval_episodes}"]
+    sets = [f"eval_every={every}", f"eval_episodes={eval_episodes}"]
     if (run / "checkpoints" / "latest.pt").exists():
-        cmd = [*base, "--resume", str(run), "--set", f"total_steps={budget}"]
+        cmd = [*base, "--resume", str(run)]
     else:
         cmd = [*base, "--config", recipe, "--out", str(run), "--set", f"seed={seed}", *sets]
     print(f"  {run.name}: {' '.join(cmd[2:])}", flush=True)
@@ -102,14 +112,14 @@ def train_run(recipe: str, seed: int, out: Path, budget: int, eval_every_steps: 
 
 
 def summarize(curves: dict[str, dict[int, list[tuple[int, float]]]],
-              fps: dict[str, float], budget: int) -> str:
+              fps: dict[str, float], budgets: dict[str, int]) -> str:
     """The summary table: per recipe, median over seeds of steps and wall seconds to each
     threshold, final success, env steps per second."""
-    head = ["recipe", "seeds", *(f"steps to {t:.2f}" for t in THRESHOLDS),
+    head = ["recipe", "seeds", "budget", *(f"steps to {t:.2f}" for t in THRESHOLDS),
             *(f"wall s to {t:.2f}" for t in THRESHOLDS), "final success", "env-steps/s"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for recipe, by_seed in curves.items():
-        cells = [_recipe_name(recipe), str(len(by_seed))]
+        cells = [_recipe_name(recipe), str(len(by_seed)), f"{budgets[recipe] / 1e6:.0f}M"]
         reach = {t: [steps_to_reach(c, t) for c in by_seed.values()] for t in THRESHOLDS}
         for t in THRESHOLDS:
             got = reach[t]
@@ -121,8 +131,8 @@ def summarize(curves: dict[str, dict[int, list[tuple[int, float]]]],
         cells.append(f"{statistics.median(finals):.3f}" if finals else "-")
         cells.append(f"{fps[recipe]:,.0f}")
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + (f"\n\nMedian over seeds; a seed that never reaches a "
-                               f"threshold within {budget:.3g} steps counts as beyond it "
+    return "\n".join(lines) + ("\n\nMedian over seeds; a seed that never reaches a "
+                               "threshold within its recipe's budget counts as beyond it "
                                "(the median is then '>budget' when half or more do not).\n")
 
 
@@ -163,7 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--recipe", action="append", required=True,
                    help="a shipped training config's name or a YAML path (repeat)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    p.add_argument("--budget", type=float, default=2e7, help="env steps per run")
+    p.add_argument("--only-train", default=None, metavar="RUN",
+                   help="train (or resume) only this run (e.g. height-seed0) and stop: "
+                        "a long benchmark in parts, one run per call")
     p.add_argument("--eval-every-steps", type=float, default=1e6)
     p.add_argument("--eval-episodes", type=int, default=200,
                    help="validation episodes per evaluation (fixed validation seeds)")
@@ -175,7 +187,14 @@ def main(argv: list[str] | None = None) -> int:
     if len(args.seeds) < 2 or args.eval_episodes < 200:
         p.error("a time-to-quality result needs >= 2 seeds and >= 200 validation episodes")
     args.out.mkdir(parents=True, exist_ok=True)
-    budget = int(args.budget)
+    budgets = {r: recipe_budget(r) for r in args.recipe}
+    if args.only_train:
+        runs = {f"{_recipe_name(r)}-seed{k}": (r, k) for r in args.recipe for k in args.seeds}
+        if args.only_train not in runs:
+            p.error(f"--only-train {args.only_train}: not one of {', '.join(runs)}")
+        train_run(*runs[args.only_train], args.out, int(args.eval_every_steps),
+                  args.eval_episodes)
+        return 0
     print("speed, side by side:", flush=True)
     fps = measure_speed(args.recipe, args.speed_rounds, args.speed_updates)
     curves: dict[str, dict[int, list[tuple[int, float]]]] = {}
@@ -184,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
         for seed in args.seeds:
             run = args.out / f"{_recipe_name(recipe)}-seed{seed}"
             if not args.skip_training:
-                run = train_run(recipe, seed, args.out, budget, int(args.eval_every_steps),
+                run = train_run(recipe, seed, args.out, int(args.eval_every_steps),
                                 args.eval_episodes)
             curves[recipe][seed] = read_eval_curve(run)
     with open(args.out / "curves.csv", "w", newline="") as f:
@@ -195,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
                 for steps, rate in pts:
                     w.writerow([_recipe_name(recipe), seed, steps,
                                 f"{steps / fps[recipe]:.1f}", rate])
-    table = summarize(curves, fps, budget)
+    table = summarize(curves, fps, budgets)
     (args.out / "summary.md").write_text(table)
     plot(curves, fps, args.out / "success_vs_wall_time.png")
     print(table)

@@ -30,14 +30,16 @@ def test_the_summary_takes_medians_over_seeds_and_wall_time_from_the_speed():
     slow = {0: [(1_000_000, 0.50), (2_000_000, 0.60)], 1: [(1_000_000, 0.55),
                                                          (2_000_000, 0.62)]}
     table = ttq.summarize({"fast.yaml": fast, "slow.yaml": slow},
-                          {"fast.yaml": 1000.0, "slow.yaml": 500.0}, 3_000_000)
+                          {"fast.yaml": 1000.0, "slow.yaml": 500.0},
+                          {"fast.yaml": 3_000_000, "slow.yaml": 2_000_000})
     row = next(ln for ln in table.splitlines() if ln.startswith("| fast |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     # to 0.80: seeds reach at 2M, 3M and never -> median 3M; 3M steps at 1000/s = 3,000 s
-    assert cells[1] == "3" and cells[2] == "3.0M" and cells[4] == "3,000"
+    assert cells[1] == "3" and cells[2] == "3M"
+    assert cells[3] == "3.0M" and cells[5] == "3,000"
     # to 0.85: 2M, 3M (0.87), never -> 3M
-    assert cells[3] == "3.0M"
-    assert cells[6] == "0.880" and cells[7] == "1,000"
+    assert cells[4] == "3.0M"
+    assert cells[7] == "0.880" and cells[8] == "1,000"
     slow_row = next(ln for ln in table.splitlines() if ln.startswith("| slow |"))
     assert slow_row.count(">budget") == 4
 
