@@ -397,3 +397,28 @@
   find: "        weights = masked_softmax(scores, mask if self.pad_fill is None\n                                 else torch.ones_like(mask))"
   replace: "        weights = masked_softmax(scores, mask)"
   tests: [tests/test_policies.py]
+- id: crowd-fit-ignores-the-replayed-people
+  file: src/heightnav/eval/crowd_fit.py
+  find: "        active[:, 1:n + 1] = rep(win.present[:, k], quantiles, 0)"
+  replace: "        active[:, 1:n + 1] = False"
+  tests: [tests/test_crowd_fit.py]
+- id: crowd-speeds-count-the-standing
+  file: src/heightnav/eval/crowd_fit.py
+  find: "    moving = speed[speed >= MOVING_SPEED]"
+  replace: "    moving = speed"
+  tests: [tests/test_crowd_fit.py]
+- id: calibrated-margin-adds-the-body
+  file: src/heightnav/eval/crowd_fit.py
+  find: "safety_margin=round(params[\"planning_radius\"] - BODY_RADIUS, 3)"
+  replace: "safety_margin=round(params[\"planning_radius\"], 3)"
+  tests: [tests/test_crowd_fit.py]
+- id: negative-margin-without-a-floor
+  file: src/heightnav/config.py
+  find: "and min(h.radius, r.radius * h.robot_radius_scale) + h.safety_margin > 0"
+  replace: "and min(h.radius, r.radius * h.robot_radius_scale) + h.safety_margin > -1"
+  tests: [tests/test_crowd_fit.py]
+- id: crowd-window-goal-is-the-start
+  file: src/heightnav/eval/crowd_fit.py
+  find: "        out.goal[i] = t.positions[-1]"
+  replace: "        out.goal[i] = t.positions[0]"
+  tests: [tests/test_crowd_fit.py]

@@ -167,7 +167,9 @@ class HumanConfig:
     stuck_speed: float = 0.1
     """Mean speed (m/s) below which a human counts as stuck."""
     safety_margin: float = 0.1
-    """Extra radius ORCA plans with (m); collisions use ``radius`` alone."""
+    """Extra radius ORCA plans with (m); collisions use ``radius`` alone. May be negative
+    (a crowd that plans narrower than its bodies, as ``heightnav calibrate`` fits) while
+    every planning radius stays > 0."""
     neighbor_dist: float = 10.0
     """ORCA neighbour distance (m)."""
     max_neighbors: int = 10
@@ -802,7 +804,6 @@ def _validate(cfg: ScenarioConfig) -> None:
     for name, value in [
         ("humans.count_min", h.count_min),
         ("humans.static_min", h.static_min),
-        ("humans.safety_margin", h.safety_margin),
         ("humans.circle_noise", h.circle_noise),
         ("humans.max_neighbors", h.max_neighbors),
         ("obstacles.count_min", o.count_min),
@@ -828,6 +829,13 @@ def _validate(cfg: ScenarioConfig) -> None:
         ("reward.discomfort_dist", rw.discomfort_dist),
     ]:
         _check(value >= 0, name, value, "must be >= 0")
+    # ORCA plans with every body's radius plus the margin: it may be < 0 (a crowd fitted to
+    # recordings, heightnav calibrate, plans narrower than its bodies) while that is > 0
+    _check(math.isfinite(h.safety_margin)
+           and min(h.radius, r.radius * h.robot_radius_scale) + h.safety_margin > 0,
+           "humans.safety_margin", h.safety_margin,
+           "must leave ORCA a planning radius > 0 (humans.radius and the robot's radius "
+           "plus it)")
     for lo_name, lo, hi_name, hi in [
         ("humans.count_min", h.count_min, "humans.count_max", h.count_max),
         ("humans.static_min", h.static_min, "humans.static_max", h.static_max),

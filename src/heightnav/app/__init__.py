@@ -4,5 +4,5 @@ builds the parser from them and handles errors.
 """
 
 COMMANDS = ("demo", "render", "view", "train", "eval", "report", "export", "ros", "plot_curve",
-            "bench", "sweep", "models", "scenarios")
+            "bench", "sweep", "models", "scenarios", "calibrate")
 """The modules, in the order ``heightnav --help`` lists their commands."""
