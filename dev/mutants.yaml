@@ -399,8 +399,8 @@
   tests: [tests/test_policies.py]
 - id: crowd-fit-ignores-the-replayed-people
   file: src/heightnav/eval/crowd_fit.py
-  find: "        active[:, 1:n + 1] = rep(win.present[:, k], quantiles, 0)"
-  replace: "        active[:, 1:n + 1] = False"
+  find: "        active[:, others] = rep(win.present[:, k], quantiles, 0)"
+  replace: "        active[:, others] = False"
   tests: [tests/test_crowd_fit.py]
 - id: crowd-speeds-count-the-standing
   file: src/heightnav/eval/crowd_fit.py
@@ -421,4 +421,9 @@
   file: src/heightnav/eval/crowd_fit.py
   find: "        out.goal[i] = t.positions[-1]"
   replace: "        out.goal[i] = t.positions[0]"
+  tests: [tests/test_crowd_fit.py]
+- id: joint-simulation-replays-everybody
+  file: src/heightnav/eval/crowd_fit.py
+  find: "        replayed = ~simulated[:, others] | (k == 0)"
+  replace: "        replayed = ~simulated[:, others] | True"
   tests: [tests/test_crowd_fit.py]

@@ -158,3 +158,33 @@ def test_the_simulated_person_steps_around_a_replayed_person_in_its_way(model):
     else:
         ignoring = cf.simulate(w, model, {**params, "agent_strength": 0.0}, "observed")[0, 0]
         assert gap > 0.3 > np.linalg.norm(ignoring - w.others[0, :, 0], axis=1).min()
+
+
+def _two_walkers_head_on():
+    """Person 0 walks +x along y = 0, person 1 walks -x along y = 0.1, 12 m apart at first."""
+    frames, ids, xy = [], [], []
+    for p, (x0, sign, y) in enumerate([(0.0, 1.0, 0.0), (12.0, -1.0, 0.1)]):
+        for k in range(31):
+            frames.append(10.0 * k)
+            ids.append(p)
+            xy.append((x0 + sign * 0.4 * k, y))
+    return Recording("head_on_walkers", 25.0, np.array(frames), np.array(ids, np.int64),
+                     np.array(xy, float))
+
+
+def test_all_simulated_together_the_other_person_gives_way_too():
+    """Replayed, the oncoming person walks its recorded straight line, so the simulated one
+    steps aside alone; simulated together (ORCA's reciprocity), each takes part of it."""
+    w = cf.recording_windows(_two_walkers_head_on(), 0.1, horizon=90, stride=200)
+    w = w.select(np.flatnonzero(w.pos0[:, 0] < 1.0))
+    assert len(w) == 1 and w.present[0, 0, 0]
+    params = cf.param_dict("orca", planning_radius=0.3)
+    alone = cf.simulate(w, "orca", params, speeds="observed")[0, 0]
+    joint = cf.simulate(w, "orca", params, speeds="observed", joint=True)[0, 0]
+    side_alone, side_joint = np.abs(alone[:, 1]).max(), np.abs(joint[:, 1]).max()
+    assert side_alone > 0.3 and 0.05 < side_joint < side_alone
+    # far apart nobody interacts: both are the recorded straight walk
+    far = cf.recording_windows(_straight_recording(gap=40.0), 0.2, horizon=10, stride=5)
+    assert cf.errors(cf.simulate(far, "orca", params, "observed", joint=True), far)["ade"] < 1e-6
+    with pytest.raises(cf.FitError, match="own speed"):
+        cf.simulate(w, "orca", params, speeds="model", joint=True)

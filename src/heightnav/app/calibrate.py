@@ -97,11 +97,13 @@ def run(args: argparse.Namespace) -> int:
             for model in models:
                 result = cf.fit(train, model, horizons)
                 default = cf.param_dict(model)
-                fold[model] = {"fit": result.as_dict(), **{
-                    f"{name}{'_own_speed' if mode == 'observed' else ''}": _scores(
-                        cf.simulate(test, model, p, mode), test, horizons)
-                    for name, p in (("default", default), ("calibrated", result.params))
-                    for mode in ("model", "observed")}}
+                fold[model] = {"fit": result.as_dict()}
+                for name, p in (("default", default), ("calibrated", result.params)):
+                    for key, mode, joint in ((name, "model", False),
+                                             (f"{name}_own_speed", "observed", False),
+                                             (f"{name}_joint", "observed", True)):
+                        fold[model][key] = _scores(cf.simulate(test, model, p, mode,
+                                                               joint=joint), test, horizons)
                 print(f"  held out {held}, {model}: ADE {fold[model]['default']['ade'][-1]:.3f}"
                       f" -> {fold[model]['calibrated']['ade'][-1]:.3f} m at {args.horizons[1]} s",
                       flush=True)
@@ -132,7 +134,9 @@ def _table(record, models, seconds) -> str:
              "among the others replayed; the model fitted on the other scenes. Cell: ADE / "
              f"FDE (m) at {h0} s and at {h1} s. *Model speeds*: the mean error over the "
              "speed distribution's quantiles (how the simulator draws people); *own speed*: "
-             "each person at its recorded speed at the start (what the fit minimises).", "",
+             "each person at its recorded speed at the start (what the fit minimises); "
+             "*all simulated*: the others present at the start simulated too, each towards "
+             "its own track's end at its own speed.", "",
              f"Windows per scene: {', '.join(f'{k} {v}' for k, v in record['windows'].items())}"
              f"; time step {record['dt']} s.", "",
              "| held-out scene | predictor | ADE / FDE " + f"{h0} s | ADE / FDE {h1} s |",
@@ -142,7 +146,9 @@ def _table(record, models, seconds) -> str:
         for m in models:
             for key, text in (("default", "default"), ("calibrated", "calibrated"),
                               ("default_own_speed", "default, own speed"),
-                              ("calibrated_own_speed", "calibrated, own speed")):
+                              ("calibrated_own_speed", "calibrated, own speed"),
+                              ("default_joint", "default, all simulated"),
+                              ("calibrated_joint", "calibrated, all simulated")):
                 rows.append((f"{m} {text}", fold[m][key]))
         for name, s in rows:
             lines.append(f"| {held} | {name} | {s['ade'][0]:.3f} / {s['fde'][0]:.3f} | "

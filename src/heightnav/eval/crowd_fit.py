@@ -94,6 +94,7 @@ class Windows:
     others: np.ndarray  # (W, H, N, 2) the others' positions at the step's start
     others_vel: np.ndarray  # (W, H, N, 2) and velocities
     present: np.ndarray  # (W, H, N) bool
+    others_goal: np.ndarray  # (W, N, 2) where each other's recorded track ends
     scene: list[str] = field(default_factory=list)  # (W,) the recording of each window
 
     @property
@@ -108,7 +109,7 @@ class Windows:
         idx = np.flatnonzero(keep) if np.asarray(keep).dtype == bool else np.asarray(keep)
         return Windows(self.dt, self.pos0[idx], self.vel0[idx], self.goal[idx],
                        self.truth[idx], self.others[idx], self.others_vel[idx],
-                       self.present[idx], [self.scene[i] for i in idx])
+                       self.present[idx], self.others_goal[idx], [self.scene[i] for i in idx])
 
     @staticmethod
     def concat(parts: list[Windows]) -> Windows:
@@ -116,9 +117,9 @@ class Windows:
             raise FitError("no windows to join")
         n = max(p.others.shape[2] for p in parts)
 
-        def pad(a, fill=0.0):
+        def pad(a, fill=0.0, axis=2):
             width = [(0, 0)] * a.ndim
-            width[2] = (0, n - a.shape[2])
+            width[axis] = (0, n - a.shape[axis])
             return np.pad(a, width, constant_values=fill)
 
         return Windows(parts[0].dt, np.concatenate([p.pos0 for p in parts]),
@@ -128,6 +129,7 @@ class Windows:
                        np.concatenate([pad(p.others) for p in parts]),
                        np.concatenate([pad(p.others_vel) for p in parts]),
                        np.concatenate([pad(p.present, False) for p in parts]),
+                       np.concatenate([pad(p.others_goal, axis=1) for p in parts]),
                        sum((p.scene for p in parts), []))
 
 
@@ -171,7 +173,8 @@ def recording_windows(rec: Recording, dt: float, horizon: int, stride: int,
     out = Windows(dt, np.zeros((w, 2)), np.zeros((w, 2)), np.zeros((w, 2)),
                   np.zeros((w, horizon, 2)), np.zeros((w, horizon, max_others, 2)),
                   np.zeros((w, horizon, max_others, 2)),
-                  np.zeros((w, horizon, max_others), bool), [rec.name] * w)
+                  np.zeros((w, horizon, max_others), bool), np.zeros((w, max_others, 2)),
+                  [rec.name] * w)
     for i, (k, t0) in enumerate(starts):
         t = tracks[k]
         out.pos0[i], out.vel0[i] = xy[t0, k], vel[t0, k]
@@ -186,6 +189,7 @@ def recording_windows(rec: Recording, dt: float, horizon: int, stride: int,
         out.others[i, :, :m] = np.nan_to_num(seg[:, near])
         out.others_vel[i, :, :m] = vel[t0:t0 + horizon][:, near]
         out.present[i, :, :m] = seg_alive[:, near]
+        out.others_goal[i, :m] = [tracks[j].positions[-1] for j in near]
     return out
 
 
@@ -251,13 +255,17 @@ class _SFParams(NamedTuple):
 
 
 def simulate(win: Windows, model: str, params: dict[str, float],
-             speeds: str = "model", quantiles: int = QUANTILES) -> np.ndarray:
-    """The simulated paths (W, Q, H, 2) of every window's person, the others replayed:
-    at each of ``quantiles`` speeds of the model's distribution (``speeds="model"``) or at
-    the person's recorded speed at ``t0`` (``"observed"``, Q = 1). The simulator's step:
-    the preferred velocity heads for the goal at ``min(speed, distance / dt)``, the model
-    gives the new velocity, the person moves by it. ORCA plans with ``planning_radius``
-    for everybody."""
+             speeds: str = "model", quantiles: int = QUANTILES,
+             joint: bool = False) -> np.ndarray:
+    """The simulated paths (W, Q, H, 2) of every window's person: at each of ``quantiles``
+    speeds of the model's distribution (``speeds="model"``) or at the person's recorded
+    speed at ``t0`` (``"observed"``, Q = 1). The others are replayed as recorded, or with
+    ``joint`` (own speeds only) those present at ``t0`` are simulated too, each from its
+    recorded state towards where its own track ends at its own speed (people who appear
+    later are replayed; everybody counts while the recording has them). The simulator's
+    step: the preferred velocity heads for the goal at ``min(speed, distance / dt)``, the
+    model gives the new velocity, the agent moves by it. ORCA plans with
+    ``planning_radius`` for everybody."""
     if model not in MODELS:
         raise FitError(f"crowd model {model!r}: expected one of {', '.join(MODELS)}")
     w, h, n = win.present.shape
@@ -265,6 +273,9 @@ def simulate(win: Windows, model: str, params: dict[str, float],
         quantiles = 1
         speed = np.maximum(np.linalg.norm(win.vel0, axis=1), 0.01)
     elif speeds == "model":
+        if joint:
+            raise FitError("joint simulation walks everybody at their own speed: "
+                           "speeds='observed'")
         speed = np.tile(preferred_speeds(params, quantiles), w)
     else:
         raise FitError(f"speeds {speeds!r}: expected 'model' or 'observed'")
@@ -274,13 +285,18 @@ def simulate(win: Windows, model: str, params: dict[str, float],
     pos = np.zeros((b, a, 2))
     vel = np.zeros((b, a, 2))
     pos[:, 0], vel[:, 0] = rep(win.pos0, quantiles, 0), rep(win.vel0, quantiles, 0)
-    goal = rep(win.goal, quantiles, 0)
-    max_speed = np.zeros((b, a))
+    goal = np.zeros((b, a, 2))
+    goal[:, 0] = rep(win.goal, quantiles, 0)
+    max_speed = np.full((b, a), 10.0)  # the replayed others' speeds are the recorded ones
     max_speed[:, 0] = speed
-    max_speed[:, 1:] = 10.0  # the others' speeds are the recorded ones
+    simulated = np.zeros((b, a), np.bool_)
+    simulated[:, 0] = True
+    if joint:
+        simulated[:, 1:n + 1] = win.present[:, 0]
+        goal[:, 1:n + 1] = win.others_goal
+        max_speed[:, 1:n + 1] = np.maximum(np.linalg.norm(win.others_vel[:, 0], axis=-1), 0.01)
     active = np.zeros((b, a), np.bool_)
     compute = np.zeros((b, a), np.bool_)
-    compute[:, 0] = True
     ignore = np.zeros((b, a, a), np.bool_)
     pref = np.zeros((b, a, 2))
     new_vel = np.zeros((b, a, 2))
@@ -298,25 +314,31 @@ def simulate(win: Windows, model: str, params: dict[str, float],
                        BODY_RADIUS, 1e9)
         sfs = _SFState(pos, vel, pref, active, ignore, max_speed, compute,
                        np.ones((b, a), np.bool_), np.zeros(b, np.int64), np.zeros((b, 1, 5)))
+    others = slice(1, n + 1)
     for k in range(h):
-        pos[:, 1:n + 1] = rep(win.others[:, k], quantiles, 0)
-        vel[:, 1:n + 1] = rep(win.others_vel[:, k], quantiles, 0)
+        replayed = ~simulated[:, others] | (k == 0)
+        pos[:, others] = np.where(replayed[..., None], rep(win.others[:, k], quantiles, 0),
+                                  pos[:, others])
+        vel[:, others] = np.where(replayed[..., None], rep(win.others_vel[:, k], quantiles, 0),
+                                  vel[:, others])
         active[:, 0] = True
-        active[:, 1:n + 1] = rep(win.present[:, k], quantiles, 0)
-        to_goal = goal - pos[:, 0]
-        dist = np.linalg.norm(to_goal, axis=1)
-        step_speed = np.minimum(speed, dist / dt)
-        pref[:, 0] = np.where(dist[:, None] > 1e-9,
-                              to_goal / np.maximum(dist, 1e-9)[:, None] * step_speed[:, None],
-                              0.0)
+        active[:, others] = rep(win.present[:, k], quantiles, 0)
+        compute[:] = simulated & active
+        to_goal = goal - pos
+        dist = np.linalg.norm(to_goal, axis=-1)
+        step_speed = np.minimum(max_speed, dist / dt)
+        pref[:] = np.where((dist > 1e-9)[..., None],
+                           to_goal / np.maximum(dist, 1e-9)[..., None] * step_speed[..., None],
+                           0.0)
         if model == "orca":
             orca_batch(pos, vel, pref, radius, max_speed, active, compute, ignore, verts, nxt,
                        prv, vdir, convex, n_verts, dt, params["neighbor_dist"], 10,
                        params["time_horizon"], 5.0, new_vel)
         else:
             social_force_batch(sfs, sf, new_vel)
-        vel[:, 0] = new_vel[:, 0]
-        pos[:, 0] += new_vel[:, 0] * dt
+        moved = compute[..., None]
+        vel[:] = np.where(moved, new_vel, vel)
+        pos[:] = np.where(moved, pos + new_vel * dt, pos)
         out[:, k] = pos[:, 0]
     return out.reshape(w, quantiles, h, 2)
 
