@@ -120,6 +120,10 @@ def summarize(curves: dict[str, dict[int, list[tuple[int, float]]]],
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for recipe, by_seed in curves.items():
         cells = [_recipe_name(recipe), str(len(by_seed)), f"{budgets[recipe] / 1e6:.0f}M"]
+        if not by_seed:
+            lines.append("| " + " | ".join(cells + ["not run"] * (len(head) - 4)
+                                           + [f"{fps[recipe]:,.0f}"]) + " |")
+            continue
         reach = {t: [steps_to_reach(c, t) for c in by_seed.values()] for t in THRESHOLDS}
         for t in THRESHOLDS:
             got = reach[t]
@@ -205,7 +209,8 @@ def main(argv: list[str] | None = None) -> int:
             if not args.skip_training:
                 run = train_run(recipe, seed, args.out, int(args.eval_every_steps),
                                 args.eval_episodes)
-            curves[recipe][seed] = read_eval_curve(run)
+            if (run / "eval.csv").exists():  # --skip-training: the runs there are
+                curves[recipe][seed] = read_eval_curve(run)
     with open(args.out / "curves.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["recipe", "seed", "timesteps", "wall_s_estimate", "success_rate"])

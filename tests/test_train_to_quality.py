@@ -42,6 +42,12 @@ def test_the_summary_takes_medians_over_seeds_and_wall_time_from_the_speed():
     assert cells[7] == "0.880" and cells[8] == "1,000"
     slow_row = next(ln for ln in table.splitlines() if ln.startswith("| slow |"))
     assert slow_row.count(">budget") == 4
+    # a recipe none of whose runs exists yet is "not run", never "beyond the budget"
+    table = ttq.summarize({"fast.yaml": fast, "slow.yaml": {}},
+                          {"fast.yaml": 1000.0, "slow.yaml": 500.0},
+                          {"fast.yaml": 3_000_000, "slow.yaml": 2_000_000})
+    slow_row = next(ln for ln in table.splitlines() if ln.startswith("| slow |"))
+    assert ">budget" not in slow_row and slow_row.count("not run") == 5
 
 
 def test_it_refuses_too_few_seeds_or_validation_episodes(tmp_path, capsys):
