@@ -1,5 +1,6 @@
-# Candidate faster recipe (issue 41, under test by benchmarks/train_to_quality.py; not yet
-# the default): configs/height.yaml with one pass over each rollout in twice as many
+# A candidate faster recipe (issue 41), tried and refuted on 2026-12-24 (seed 0 ended at
+# 0.77 validation success, results/train_to_quality/); kept so the result reproduces:
+# configs/height.yaml with one pass over each rollout in twice as many
 # minibatches (the same 8 gradient steps per update at ~60% of the update's cost) and the
 # learning rate annealed over 1.5e7 env steps instead of 3e7 (the old recipe's success
 # climbs as its rate decays: 0.85 only after 2.1e7-2.6e7 steps).
