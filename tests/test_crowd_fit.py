@@ -188,3 +188,25 @@ def test_all_simulated_together_the_other_person_gives_way_too():
     assert cf.errors(cf.simulate(far, "orca", params, "observed", joint=True), far)["ade"] < 1e-6
     with pytest.raises(cf.FitError, match="own speed"):
         cf.simulate(w, "orca", params, speeds="model", joint=True)
+
+
+def test_calibrate_fit_on_one_scene_tests_on_each_of_the_others(tmp_path, capsys):
+    from heightnav.cli import main
+
+    out = tmp_path / "out"
+    args = ["calibrate", "--scene", "hotel", "--scene", "zara1", "--scene", "zara2",
+            "--model", "orca", "--max-windows", "30", "--horizons", "2.0", "4.0",
+            "--out", str(out)]
+    scenario = tmp_path / "crowd.yaml"
+    assert main([*args, "--fit-on", "hotel", "--scenario-out", str(scenario)]) == 0
+    assert "orca fitted to hotel\n# (30 windows" in scenario.read_text()
+    record = json.loads((out / "fit.json").read_text())
+    assert list(record["folds"]) == ["zara1", "zara2"] and record["fit_on"] == ["hotel"]
+    fits = [record["folds"][k]["orca"]["fit"] for k in ("zara1", "zara2")]
+    assert fits[0] == fits[1]  # one fit, on hotel alone
+    assert "fitted on hotel, tested on the others" in (out / "ade_fde.md").read_text()
+    capsys.readouterr()
+    for bad in (["--fit-on", "eth"], ["--fit-on", "hotel", "--fit-on", "zara1",
+                                      "--fit-on", "zara2"]):
+        assert main([*args, *bad]) == 2
+        assert "must be some, not all" in capsys.readouterr().err

@@ -33,6 +33,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--max-windows", type=int, default=400,
                    help="windows per recording (drawn with --seed; 0: all)")
     c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--fit-on", action="append", default=None, metavar="SCENE",
+                   help="fit on these recordings only (repeat; they must be among the "
+                        "recordings) and test on each of the others, instead of leaving "
+                        "one scene out at a time; --scenario-out then uses them too")
     c.add_argument("--no-holdout", action="store_true",
                    help="skip the leave-one-scene-out table (only --scenario-out)")
     c.add_argument("--out", type=Path, default=Path("results/calibration"))
@@ -84,18 +88,29 @@ def run(args: argparse.Namespace) -> int:
     record = {"command": "heightnav calibrate " + shlex.join(sys.argv[2:]), "dt": dt,
               "horizons_steps": horizons, "windows": {k: len(v) for k, v in wins.items()},
               "folds": {}}
+    fit_on = list(dict.fromkeys(args.fit_on or []))
+    if set(fit_on) - set(wins) or (fit_on and set(fit_on) == set(wins)):
+        print(f"heightnav calibrate: --fit-on {' '.join(fit_on)}: must be some, not all, of "
+              f"the recordings ({', '.join(wins)})", file=sys.stderr)
+        return 2
+    record["fit_on"] = fit_on or "the other scenes"
     if not args.no_holdout:
         if len(wins) < 2:
             print("heightnav calibrate: leave-one-scene-out needs >= 2 recordings "
                   "(or --no-holdout)", file=sys.stderr)
             return 2
-        for held in wins:
-            train = cf.Windows.concat([w for k, w in wins.items() if k != held])
+        fixed = cf.Windows.concat([wins[k] for k in fit_on]) if fit_on else None
+        fits: dict[str, object] = {}
+        for held in [k for k in wins if k not in fit_on]:
+            train = fixed if fixed is not None else cf.Windows.concat(
+                [w for k, w in wins.items() if k != held])
             test = wins[held]
             fold = record["folds"][held] = {"constant_velocity": _scores(
                 cf.constant_velocity(test), test, horizons)}
             for model in models:
-                result = cf.fit(train, model, horizons)
+                if fixed is None or model not in fits:  # one fit per fold, or one in all
+                    fits[model] = cf.fit(train, model, horizons)
+                result = fits[model]
                 default = cf.param_dict(model)
                 fold[model] = {"fit": result.as_dict()}
                 for name, p in (("default", default), ("calibrated", result.params)):
@@ -109,10 +124,11 @@ def run(args: argparse.Namespace) -> int:
                       flush=True)
         (args.out / "ade_fde.md").write_text(_table(record, models, args.horizons))
     if args.scenario_out is not None:
-        every = cf.Windows.concat(list(wins.values()))
+        every = cf.Windows.concat([wins[k] for k in fit_on] if fit_on else list(wins.values()))
         result = cf.fit(every, args.scenario_model, horizons)
         record["scenario"] = {"path": str(args.scenario_out), **result.as_dict()}
-        _write_scenario(args.scenario_out, args.scenario_model, result, record)
+        _write_scenario(args.scenario_out, args.scenario_model, result, record,
+                        fit_on or list(wins))
         print(args.scenario_out)
     (args.out / "fit.json").write_text(json.dumps(record, indent=1))
     print(args.out / ("ade_fde.md" if not args.no_holdout else "fit.json"))
@@ -128,10 +144,13 @@ def _scores(pred, win, horizons) -> dict[str, list[float]]:
 
 def _table(record, models, seconds) -> str:
     h0, h1 = seconds
-    lines = ["# Real2sim: simulated against recorded pedestrians, leave one scene out", "",
+    loso = record["fit_on"] == "the other scenes"
+    source = record["fit_on"] if loso else ", ".join(record["fit_on"])
+    title = "leave one scene out" if loso else f"fitted on {source}, tested on the others"
+    lines = [f"# Real2sim: simulated against recorded pedestrians, {title}", "",
              f"Written by `{record['command']}`. Each row: a recorded person walked by the "
              "model for the horizon from its recorded state towards where its track ends, "
-             "among the others replayed; the model fitted on the other scenes. Cell: ADE / "
+             f"among the others replayed; the model fitted on {source}. Cell: ADE / "
              f"FDE (m) at {h0} s and at {h1} s. *Model speeds*: the mean error over the "
              "speed distribution's quantiles (how the simulator draws people); *own speed*: "
              "each person at its recorded speed at the start (what the fit minimises); "
@@ -153,16 +172,16 @@ def _table(record, models, seconds) -> str:
         for name, s in rows:
             lines.append(f"| {held} | {name} | {s['ade'][0]:.3f} / {s['fde'][0]:.3f} | "
                          f"{s['ade'][1]:.3f} / {s['fde'][1]:.3f} |")
-    lines += ["", "Fitted parameters per fold (on the other scenes):", ""]
+    lines += ["", "Fitted parameters per fold:", ""]
     for held, fold in record["folds"].items():
         for m in models:
             p = fold[m]["fit"]["params"]
-            lines.append(f"- without {held}, {m}: " + ", ".join(f"{k} {v:g}"
-                                                                for k, v in p.items()))
+            lines.append(f"- for {held}, {m}: " + ", ".join(f"{k} {v:g}"
+                                                            for k, v in p.items()))
     return "\n".join(lines) + "\n"
 
 
-def _write_scenario(path: Path, model: str, result, record) -> None:
+def _write_scenario(path: Path, model: str, result, record, scenes: list[str]) -> None:
     import yaml
 
     from ..config import load_scenario
@@ -172,8 +191,9 @@ def _write_scenario(path: Path, model: str, result, record) -> None:
     load_scenario("train", over)  # valid, or the config's own error
     name = path.stem
     head = ["# The train world with its simulated people calibrated on recorded pedestrians",
-            f"# (issue 45, real2sim): {model} fitted to {', '.join(record['windows'])}",
-            f"# ({sum(record['windows'].values())} windows of {record['horizons_steps'][-1]} "
+            f"# (issue 45, real2sim): {model} fitted to {', '.join(scenes)}",
+            f"# ({sum(record['windows'][k] for k in scenes)} windows of "
+            f"{record['horizons_steps'][-1]} "
             f"steps of {record['dt']} s).",
             f"# Fit: {record['command']}",
             f"# Objective (mean ADE at the horizons, own speeds): default "
