@@ -427,3 +427,13 @@
   find: "        replayed = ~simulated[:, others] | (k == 0)"
   replace: "        replayed = ~simulated[:, others] | True"
   tests: [tests/test_crowd_fit.py]
+- id: height-authors-temperature-ignored
+  file: src/heightnav/policies/height.py
+  find: "            scale = attention_score_scale(self.rh_temperature, h.shape[1], self.rh_size)"
+  replace: "            scale = attention_score_scale(\"sqrt\", h.shape[1], self.rh_size)"
+  tests: [tests/test_policies.py]
+- id: numpy-height-drops-the-authors-pre-projection
+  file: src/heightnav/policies/numpy_height.py
+  find: "                qkv = [(pw @ qw, pb @ qw + qb) for (pw, pb), (qw, qb) in"
+  replace: "                qkv = [(qw, qb) for (pw, pb), (qw, qb) in"
+  tests: [tests/test_numpy_runtime.py]

@@ -164,3 +164,23 @@ def test_the_numpy_dsrnn_equals_torch_in_the_authors_form(kwargs):
     env = resolve("goal_seeker", "train", overrides=["sensors.obstacle_vertices=true"],
                   num_envs=ENVS, autoreset=True).env
     _drive_both(net, numpy_network("dsrnn", weights, kwargs, env.cfg), env, seed=7, steps=12)
+
+
+HEIGHT_AUTHORS = {"hh_pre_proj": True, "rh_value_proj": False, "rh_temperature": "edges",
+                  "obstacle_linears": 2}
+
+
+@pytest.mark.parametrize("kwargs", [HEIGHT_AUTHORS, {"hh_pre_proj": True},
+                                    {"rh_value_proj": False}, {"rh_temperature": "edges"},
+                                    {"obstacle_linears": 2}],
+                         ids=["authors", "pre_proj", "no_value", "temperature", "obstacle"])
+def test_the_numpy_height_equals_torch_in_the_authors_form(kwargs):
+    """HEIGHT's switches back to the authors' form (issue 42) run on both runtimes (the
+    extra q/k/v Linears composed into one map in NumPy)."""
+    from heightnav.policies import make
+
+    torch.manual_seed(2)  # random weights: no trained HEIGHT of this form exists yet
+    net = make("height", scenario="train", **kwargs).eval()
+    weights = {k: v.detach().numpy() for k, v in net.state_dict().items()}
+    env = resolve("goal_seeker", "train", num_envs=ENVS, autoreset=True).env
+    _drive_both(net, numpy_network("height", weights, kwargs, env.cfg), env, seed=9, steps=12)

@@ -148,7 +148,7 @@ def test_dsrnn_in_the_authors_form_attends_to_padding_and_carries_its_states():
     """Each switch back to the authors' form does what it says: the padded slots hold
     15s and get attention weight (their score scale grows with the slot count), and their
     edge states go on; ours masks them out and zeroes them."""
-    from heightnav.policies.catalog import dsrnn_score_scale
+    from heightnav.policies.catalog import attention_score_scale
 
     rng = np.random.default_rng(4)
     ours, theirs = _net("dsrnn"), _net("dsrnn", **DSRNN_AUTHORS)
@@ -169,10 +169,44 @@ def test_dsrnn_in_the_authors_form_attends_to_padding_and_carries_its_states():
     noisy = {k: v.clone() for k, v in obs.items()}
     noisy["humans"][~obs["human_mask"]] = 123.0
     torch.testing.assert_close(_step(theirs, noisy).logits, _step(theirs, obs).logits)
-    assert dsrnn_score_scale("edges", 30, 128) == pytest.approx(30 / math.sqrt(128))
-    assert dsrnn_score_scale("sqrt", 30, 128) == pytest.approx(1 / math.sqrt(128))
+    assert attention_score_scale("edges", 30, 128) == pytest.approx(30 / math.sqrt(128))
+    assert attention_score_scale("sqrt", 30, 128) == pytest.approx(1 / math.sqrt(128))
     with pytest.raises(ValueError, match="temperature"):
         _net("dsrnn", temperature="hot")
+
+
+HEIGHT_AUTHORS = {"hh_pre_proj": True, "rh_value_proj": False, "rh_temperature": "edges",
+                  "obstacle_linears": 2}
+"""HEIGHT as the authors have it (fidelity row 15; issue 42's faithful HEIGHT row)."""
+
+
+def test_height_in_the_authors_form_has_their_layers_and_their_rh_temperature():
+    """The paper-size HEIGHT in the authors' form has their ~479k parameters (extra q/k/v
+    Linears, no RH value projection, a second Linear after the CNN); its RH weights
+    sharpen with the number of human slots (num_edges / sqrt(d)) where ours, scaled by
+    1 / sqrt(d), do not depend on padding; the human features are pooled as they are."""
+    ours, theirs = _net("height"), _net("height", **HEIGHT_AUTHORS)
+    count = lambda net: sum(p.numel() for p in net.parameters())  # noqa: E731
+    assert (count(ours), count(theirs)) == (435_418, 478_746)
+    assert theirs.rh_value is None and len(theirs.hh.pre) == 3
+    rng = np.random.default_rng(5)
+    obs = _with_humans(_obs(ours), 3, rng)
+    wider = {k: v.clone() for k, v in obs.items()}  # the same people, twice the slots
+    wider["humans"] = torch.cat([obs["humans"], obs["humans"]], 1)
+    wider["human_mask"] = torch.cat([obs["human_mask"], torch.zeros_like(obs["human_mask"])], 1)
+    for net in (ours, theirs):
+        _step(net, obs)
+        narrow_w = net.last_attention["rh"]
+        _step(net, wider)
+        wide_w = net.last_attention["rh"][:, :obs["humans"].shape[1]]
+        if net is ours:
+            torch.testing.assert_close(wide_w, narrow_w)
+        else:  # twice the temperature: the largest weight grows
+            assert (wide_w.max(1).values > narrow_w.max(1).values + 1e-4).all()
+    with pytest.raises(ValueError, match="rh_temperature"):
+        _net("height", rh_temperature="hot")
+    with pytest.raises(ValueError, match="obstacle_linears"):
+        _net("height", obstacle_linears=3)
 
 
 def test_dsrnn_circles_skipping_all_padding_slots_changes_nothing_but_the_work():

@@ -79,19 +79,23 @@ def masked_softmax(scores: Tensor, mask: Tensor) -> Tensor:
     return weights * mask.to(scores.dtype)
 
 
-def robot_human_attention(key: Tensor, nodes: Tensor, query: nn.Linear, value: nn.Linear,
-                          mask: Tensor) -> tuple[Tensor, Tensor]:
+def robot_human_attention(key: Tensor, nodes: Tensor, query: nn.Linear,
+                          value: nn.Linear | None, mask: Tensor,
+                          scale: float | None = None) -> tuple[Tensor, Tensor]:
     """One-head attention of the robot over a masked set of nodes (HEIGHT's RH edge).
 
     key (N, d) from the robot, nodes (N, M, D), mask (N, M). The weights are
-    softmax_i((query(node_i) . key) / sqrt(d)) over the visible nodes and the result is
-    sum_i w_i value(node_i). Computed without projecting every node: the score of node i
-    is node_i . (W_q^T key) + b_q . key, and the value of the weighted mean is
-    W_v (sum_i w_i node_i) + b_v sum_i w_i (sum_i w_i is 1, or 0 with nothing visible).
+    softmax_i((query(node_i) . key) * scale) over the visible nodes (``scale`` default
+    1 / sqrt(d)) and the result is sum_i w_i value(node_i) (``value`` None: the nodes
+    themselves, as the authors' RH attention has it). Computed without projecting every
+    node: the score of node i is node_i . (W_q^T key) + b_q . key, and the value of the
+    weighted mean is W_v (sum_i w_i node_i) + b_v sum_i w_i (sum_i w_i is 1, or 0 with
+    nothing visible).
     Same function as projecting each node, 4x cheaper forward + backward.
     Returns the pooled value (N, d) and the weights (N, M).
     """
-    scale = 1.0 / math.sqrt(query.out_features)
+    if scale is None:
+        scale = 1.0 / math.sqrt(query.out_features)
     key_through_query = key @ query.weight.to(key.dtype)  # (N, D)
     # broadcast products, not bmm: a bmm of N tiny matrices is 2.5x slower on CPU
     scores = (nodes * key_through_query[:, None, :]).sum(-1)
@@ -99,6 +103,8 @@ def robot_human_attention(key: Tensor, nodes: Tensor, query: nn.Linear, value: n
         scores = scores + (key @ query.bias.to(key.dtype))[:, None]
     weights = masked_softmax(scores * scale, mask)
     pooled = (weights[..., None] * nodes).sum(1)  # (N, D)
+    if value is None:
+        return pooled, weights
     out = pooled @ value.weight.to(pooled.dtype).t()
     if value.bias is not None:
         out = out + value.bias.to(out.dtype) * weights.sum(-1, keepdim=True)
@@ -113,14 +119,20 @@ class MaskedMultiHeadAttention(nn.Module):
     """
 
     def __init__(self, query_dim: int, key_dim: int, dim: int, heads: int,
-                 out_proj: bool = True) -> None:
+                 out_proj: bool = True, pre_proj: bool = False) -> None:
         """``out_proj=False`` drops the output projection: when a Linear follows the
-        attention anyway, the two compose to one linear map (the projection is redundant)."""
+        attention anyway, the two compose to one linear map (the projection is redundant).
+        ``pre_proj=True`` puts a Linear of its own before each of the query, key and value
+        projections, as the authors' code does before ``nn.MultiheadAttention`` (two
+        Linears in a row: the same function class, more parameters)."""
         super().__init__()
         if dim % heads:
             raise ValueError(f"attention dim={dim} not divisible by heads={heads}")
         self.heads = heads
         self.dim = dim
+        self.pre = nn.ModuleList(
+            [init_linear(nn.Linear(d, d), 1.0) for d in (query_dim, key_dim, key_dim)]
+        ) if pre_proj else None
         self.q = init_linear(nn.Linear(query_dim, dim), 1.0)
         self.k = init_linear(nn.Linear(key_dim, dim), 1.0)
         self.v = init_linear(nn.Linear(key_dim, dim), 1.0)
@@ -131,9 +143,11 @@ class MaskedMultiHeadAttention(nn.Module):
         n, lq, _ = query.shape
         lk = key.shape[1]
         h, dh = self.heads, self.dim // self.heads
-        q = self.q(query).view(n, lq, h, dh).transpose(1, 2)
-        k = self.k(key).view(n, lk, h, dh).transpose(1, 2)
-        v = self.v(key).view(n, lk, h, dh).transpose(1, 2)
+        q_in, k_in, v_in = ((p(x) for p, x in zip(self.pre, (query, key, key), strict=True))
+                            if self.pre is not None else (query, key, key))
+        q = self.q(q_in).view(n, lq, h, dh).transpose(1, 2)
+        k = self.k(k_in).view(n, lk, h, dh).transpose(1, 2)
+        v = self.v(v_in).view(n, lk, h, dh).transpose(1, 2)
         scores = q @ k.transpose(-1, -2) / math.sqrt(dh)
         weights = masked_softmax(scores, key_mask[:, None, None, :])
         out = (weights @ v).transpose(1, 2).reshape(n, lq, self.dim)

@@ -37,7 +37,7 @@ from .base import (
     robot_frame,
     robot_human_attention,
 )
-from .catalog import DSRNN_TEMPERATURES, NETWORK_SENSORS, dsrnn_score_scale
+from .catalog import ATTENTION_TEMPERATURES, NETWORK_SENSORS, attention_score_scale
 from .gru import MaskedGRU
 
 
@@ -197,9 +197,9 @@ class DSRNN(RecurrentActorCritic):
                  head_sizes: tuple[int, ...] = (256, 256), pad_fill: float | None = None,
                  temperature: str = "sqrt", carry_padding: bool = False) -> None:
         super().__init__(scenario, node_rnn_size, head_sizes)
-        if temperature not in DSRNN_TEMPERATURES:
+        if temperature not in ATTENTION_TEMPERATURES:
             raise ValueError(f"temperature={temperature!r}: one of "
-                             f"{', '.join(DSRNN_TEMPERATURES)}")
+                             f"{', '.join(ATTENTION_TEMPERATURES)}")
         self.pad_fill = None if pad_fill is None else float(pad_fill)
         self.temperature, self.carry_padding = temperature, bool(carry_padding)
         self.node_rnn_size, self.edge_rnn_size = int(node_rnn_size), int(edge_rnn_size)
@@ -263,7 +263,7 @@ class DSRNN(RecurrentActorCritic):
         value is the edge state itself, as in the authors' network."""
         query = self.attention_temporal(temporal)
         key = self.attention_spatial(spatial)
-        scores = (key * query[:, None, :]).sum(-1) * dsrnn_score_scale(
+        scores = (key * query[:, None, :]).sum(-1) * attention_score_scale(
             self.temperature, spatial.shape[1], query.shape[-1])
         weights = masked_softmax(scores, mask if self.pad_fill is None
                                  else torch.ones_like(mask))

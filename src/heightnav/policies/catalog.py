@@ -20,12 +20,14 @@ PADDING_VALUE = 15.0
 """What the authors' observation puts in an empty human slot (every component):
 HEIGHT's ``sum_padding`` ablation."""
 
-DSRNN_TEMPERATURES = ("sqrt", "edges")
-"""DS-RNN's attention scale: 1 / sqrt(d) (ours), or num_edges / sqrt(d) (the authors')."""
+ATTENTION_TEMPERATURES = ("sqrt", "edges")
+"""Attention scales (DS-RNN's edges, HEIGHT's RH attention): 1 / sqrt(d) (ours), or
+num_edges / sqrt(d) (the authors')."""
 
 
-def dsrnn_score_scale(temperature: str, num_edges: int, size: int) -> float:
-    """What DS-RNN's attention scores are multiplied by (one home: torch and NumPy)."""
+def attention_score_scale(temperature: str, num_edges: int, size: int) -> float:
+    """What the authors' attention scores are multiplied by (DS-RNN's edges and HEIGHT's RH
+    attention; one home for torch and NumPy): 1 / sqrt(d), or num_edges / sqrt(d)."""
     return (num_edges if temperature == "edges" else 1.0) / math.sqrt(size)
 
 

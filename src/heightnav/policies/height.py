@@ -17,7 +17,9 @@ are). The authors' ablation sums every slot, padding included
 (``selfAttn_srnn_merge_lidar.py:93-95``), and their padded slots hold a dummy person at
 (15, 15) with velocity (15, 15) (``crowd_sim_tb2_obs.py:137,166-167``): ``sum_padding=True``
 does the same, to test whether that is what makes their "no attn" row so much lower.
-Both off is "no attn". Scores are scaled by sqrt(d) only.
+Both off is "no attn". Scores are scaled by sqrt(d) only; the authors' form (their extra
+q/k/v Linears, RH scores x slots / sqrt(d), no RH value projection, a second Linear after
+the CNN) is four switches (``HeightNet`` arguments; docs/fidelity.md row 15).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from .base import (
     robot_frame,
     robot_human_attention,
 )
-from .catalog import PADDING_VALUE
+from .catalog import ATTENTION_TEMPERATURES, PADDING_VALUE, attention_score_scale
 
 
 def masked_sum(x: Tensor, mask: Tensor) -> Tensor:
@@ -63,6 +65,10 @@ class HeightNet(RecurrentActorCritic):
         point_cloud_scale: float = 5.0,
         attention_out_proj: bool = True,
         sum_padding: bool = False,
+        hh_pre_proj: bool = False,
+        rh_value_proj: bool = True,
+        rh_temperature: str = "sqrt",
+        obstacle_linears: int = 1,
         subgoal_lookahead: float = 0.0,
         hidden_size: int = 128,
         head_sizes: tuple[int, ...] = (256, 256),
@@ -80,6 +86,14 @@ class HeightNet(RecurrentActorCritic):
             sum_padding: without RH attention, sum every human slot as the authors'
                 code does, each padded slot holding their dummy person (15, 15, 15, 15
                 in the robot frame), instead of the detected people only.
+            hh_pre_proj, rh_value_proj, rh_temperature, obstacle_linears: the authors'
+                form (``hh_pre_proj=True, rh_value_proj=False, rh_temperature="edges",
+                obstacle_linears=2``, ``configs/table2_faithful_height.yaml``): a Linear
+                before each of the HH attention's q/k/v projections; the RH attention
+                pooling the human features themselves (no value projection); RH scores
+                times the number of human slots / sqrt(d) instead of 1 / sqrt(d) (the
+                temperature then changes with the setting's number of slots); two
+                Linear + ReLU layers after the point-cloud CNN instead of one.
             subgoal_lookahead: > 0 steers by a sub-goal instead of the goal: the point
                 this far (m) ahead along the A* path of the static map (humans ignored),
                 observation key ``subgoal`` (:class:`~heightnav.policies.astar.
@@ -97,6 +111,12 @@ class HeightNet(RecurrentActorCritic):
             raise ValueError("sum_padding: only without RH attention (rh_attention=False), "
                              "where the humans are summed")
         self.sum_padding = bool(sum_padding)
+        if rh_temperature not in ATTENTION_TEMPERATURES:
+            raise ValueError(f"rh_temperature={rh_temperature!r}: expected one of "
+                             f"{', '.join(ATTENTION_TEMPERATURES)}")
+        if obstacle_linears not in (1, 2):
+            raise ValueError(f"obstacle_linears={obstacle_linears}: 1 or 2")
+        self.rh_temperature = rh_temperature
         if subgoal_lookahead < 0:
             raise ValueError(f"subgoal_lookahead={subgoal_lookahead}: must be >= 0")
         self.subgoal_lookahead = float(subgoal_lookahead)
@@ -109,18 +129,20 @@ class HeightNet(RecurrentActorCritic):
         if hh_attention:
             self.hh = MaskedMultiHeadAttention(human_embed_size, human_embed_size,
                                                human_embed_size, hh_heads,
-                                               out_proj=attention_out_proj)
+                                               out_proj=attention_out_proj,
+                                               pre_proj=hh_pre_proj)
         self.human_out = mlp([human_embed_size, human_out_size])
         if rh_attention:
             self.rh_key = init_linear(nn.Linear(robot_embed_size, rh_size), 1.0)
             self.rh_query = init_linear(nn.Linear(human_out_size, rh_size), 1.0)
-            self.rh_value = init_linear(nn.Linear(human_out_size, rh_size), 1.0)
-            self.rh_out = mlp([rh_size, rh_out_size])
+            self.rh_value = (init_linear(nn.Linear(human_out_size, rh_size), 1.0)
+                             if rh_value_proj else None)
+            self.rh_out = mlp([rh_size if rh_value_proj else human_out_size, rh_out_size])
         else:
             self.rh_out = mlp([human_out_size, rh_out_size])
         self.rh_size = rh_size
         self.cnn, flat = conv1d_stack(self.cfg.sensors.num_rays)
-        self.obstacle_out = mlp([flat, obstacle_out_size])
+        self.obstacle_out = mlp([flat] + [obstacle_out_size] * obstacle_linears)
         self._build_core(robot_out_size + rh_out_size + obstacle_out_size)
 
     def encode(self, obs: dict[str, Tensor]) -> Tensor:
@@ -144,8 +166,9 @@ class HeightNet(RecurrentActorCritic):
             attn["hh"] = w_hh.detach()
         h = self.human_out(h)
         if self.rh_attention:
+            scale = attention_score_scale(self.rh_temperature, h.shape[1], self.rh_size)
             v_h, w_rh = robot_human_attention(self.rh_key(robot_emb), h, self.rh_query,
-                                              self.rh_value, mask)
+                                              self.rh_value, mask, scale)
             attn["rh"] = w_rh.detach()
         elif self.sum_padding:
             v_h = h.sum(1)

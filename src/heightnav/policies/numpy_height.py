@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .catalog import attention_score_scale
 from .runtime import PolicyStep
 
 EXPORT_FORMAT = "heightnav-numpy-policy-v1"
@@ -41,6 +42,8 @@ def height_arrays(net: Any, scenario: dict[str, Any] | None = None
         "hh_heads": net.hh.heads if net.hh_attention else 0,
         "hh_out_proj": bool(net.hh_attention and "hh.out.weight" in sd),
         "rh_size": net.rh_size, "hidden_size": net.hidden_size,
+        "rh_value_proj": bool(net.rh_attention and net.rh_value is not None),
+        "rh_temperature": net.rh_temperature,
         "conv_strides": [m.stride[0] for m in net.cnn if hasattr(m, "stride")],
         "num_rays": net.cfg.sensors.num_rays,
         "subgoal_lookahead": net.subgoal_lookahead,
@@ -102,19 +105,25 @@ class NumpyHeightPolicy:
         self.robot_embed, self.robot_out = lin("robot_embed.0"), lin("robot_out.0")
         self.human_embed, self.human_out = lin("human_embed.0"), lin("human_out.0")
         if meta["hh_attention"]:
-            self.hh_qkv = (np.concatenate([w[f"hh.{n}.weight"].T for n in "qkv"], axis=1),
-                           np.concatenate([w[f"hh.{n}.bias"] for n in "qkv"]))
+            qkv = [lin(f"hh.{n}") for n in "qkv"]
+            if "hh.pre.0.weight" in w:  # the authors' Linear before each: one map composed
+                qkv = [(pw @ qw, pb @ qw + qb) for (pw, pb), (qw, qb) in
+                       zip((lin(f"hh.pre.{i}") for i in range(3)), qkv, strict=True)]
+            self.hh_qkv = (np.ascontiguousarray(np.concatenate([q[0] for q in qkv], axis=1)),
+                           np.concatenate([q[1] for q in qkv]))
             self.hh_out = lin("hh.out") if meta["hh_out_proj"] else None
         if meta["rh_attention"]:
-            self.rh_key, self.rh_query, self.rh_value = (lin("rh_key"), lin("rh_query"),
-                                                         lin("rh_value"))
+            self.rh_key, self.rh_query = lin("rh_key"), lin("rh_query")
+            self.rh_value = lin("rh_value") if meta.get("rh_value_proj", True) else None
         self.rh_out = lin("rh_out.0")
         self.convs = []
         for i, stride in zip(range(0, 8, 2), meta["conv_strides"], strict=True):
             k = w[f"cnn.{i}.weight"]  # (C_out, C_in, K)
             self.convs.append((np.ascontiguousarray(k.reshape(k.shape[0], -1).T),
                                w[f"cnn.{i}.bias"], k.shape[2], stride))
-        self.obstacle_out = lin("obstacle_out.0")
+        self.obstacle_out = [lin(f"obstacle_out.{i}") for i in sorted(
+            int(k.split(".")[1]) for k in w if k.startswith("obstacle_out.")
+            and k.endswith(".weight"))]
         self.gru_input, self.gru_hidden = lin("gru_input"), lin("gru_hidden")
         actor_layers = sorted(int(k.split(".")[1]) for k in w if k.startswith("actor.")
                               and k.endswith(".weight"))
@@ -204,19 +213,24 @@ class NumpyHeightPolicy:
         if m["rh_attention"]:
             key = _lin(robot_emb, self.rh_key, 0)
             q = _lin(h, self.rh_query, 0)
-            scores = np.einsum("bnd,bd->bn", q, key) / math.sqrt(m["rh_size"]) + neg
+            scale = attention_score_scale(m.get("rh_temperature", "sqrt"), h.shape[1],
+                                          m["rh_size"])
+            scores = np.einsum("bnd,bd->bn", q, key) * scale + neg
             scores -= scores.max(-1, keepdims=True)
             wts = np.exp(scores)
             wts *= mask / wts.sum(-1, keepdims=True)
             self.last_attention["rh"] = wts
-            v_h = np.einsum("bn,bnd->bd", wts, _lin(h, self.rh_value, 0))
+            v_h = np.einsum("bn,bnd->bd", wts, h if self.rh_value is None
+                            else _lin(h, self.rh_value, 0))
         elif m.get("sum_padding"):
             v_h = h.sum(1)
         else:
             v_h = (h * mask[..., None]).sum(1)  # policies.height.masked_sum
         v_rh = _lin(v_h, self.rh_out, 1)
         pc = np.asarray(obs["point_cloud"], np.float32) / m["point_cloud_scale"]
-        v_o = _lin(self._cnn(pc), self.obstacle_out, 1)
+        v_o = self._cnn(pc)
+        for layer in self.obstacle_out:
+            v_o = _lin(v_o, layer, 1)
         x = np.concatenate([v_rh, v_r, v_o], axis=1)
         # GRU step (gates r, z, n as in torch)
         keep = ~np.broadcast_to(np.asarray(episode_start, bool), (x.shape[0],))

@@ -21,7 +21,7 @@ import numpy as np
 from ..config import ScenarioConfig
 from ..sim.actions import N_ACTIONS
 from ..sim.world import World, build_world
-from .catalog import HEIGHT_SWITCHES, PADDING_VALUE, dsrnn_score_scale
+from .catalog import HEIGHT_SWITCHES, PADDING_VALUE, attention_score_scale
 from .numpy_height import EXPORT_FORMAT, NumpyHeightPolicy
 from .runtime import PolicyStep
 
@@ -361,7 +361,7 @@ class NumpyDSRNN(NumpyNetwork):
                               self.spatial_h).reshape(n, self.num_spatial, edge)
         query = _affine(temporal_h, self.attention_temporal)
         key = _affine(spatial_h, self.attention_spatial)
-        scale = dsrnn_score_scale(self.temperature, self.num_spatial, query.shape[-1])
+        scale = attention_score_scale(self.temperature, self.num_spatial, query.shape[-1])
         wts = _masked_softmax((key * query[:, None, :]).sum(-1) * scale,
                               mask if self.pad_fill is None else np.ones_like(mask))
         self.last_attention = {"rh": wts[:, :self.num_humans],
@@ -398,6 +398,8 @@ class NumpyHeight(NumpyHeightPolicy):
             "hh_heads": int(kwargs.get("hh_heads", 8)) if switches["hh_attention"] else 0,
             "hh_out_proj": bool(switches["hh_attention"] and "hh.out.weight" in w),
             "rh_size": int(kwargs.get("rh_size", 128)),
+            "rh_value_proj": bool(kwargs.get("rh_value_proj", True)),
+            "rh_temperature": str(kwargs.get("rh_temperature", "sqrt")),
             "hidden_size": int(w["gru_hidden.weight"].shape[1]),
             "conv_strides": [CONV_STRIDE] * len(weights.conv("cnn")),
             "num_rays": cfg.sensors.num_rays,
