@@ -437,3 +437,8 @@
   find: "                qkv = [(pw @ qw, pb @ qw + qb) for (pw, pb), (qw, qb) in"
   replace: "                qkv = [(qw, qb) for (pw, pb), (qw, qb) in"
   tests: [tests/test_numpy_runtime.py]
+- id: waypoint-reward-paid-again
+  file: src/heightnav/policies/astar.py
+  find: "        new = arrived & ~self._visited"
+  replace: "        new = arrived"
+  tests: [tests/test_planners.py]

@@ -219,3 +219,41 @@ def test_stand_still_commands_rest_from_any_motion():
     # summed deltas of 0.05 leave ~1e-17 (the Jackal's spin rule has the same tolerance)
     np.testing.assert_allclose(env.state.v, 0.0, atol=1e-12)
     np.testing.assert_allclose(env.state.w, 0.0, atol=1e-12)
+
+
+def test_the_authors_waypoint_reward_pays_once_per_waypoint_reached():
+    """reward.waypoint_reward (the authors' A*+CNN): the A* follower walks its path; the
+    reward with the bonus minus the reward without it is 0 or the bonus at every step,
+    at most 6 per episode (one per waypoint, each within two robot radii when paid), and
+    the episodes it finishes collect some; off (0) the rewards are the plain ones."""
+    from heightnav.policies.astar import PlannerObservations
+
+    def env_with(bonus):
+        return PlannerObservations(BatchedNavEnv(
+            "hallway", 4, autoreset=True, overrides={"reward.waypoint_reward": bonus,
+                                                     "world.max_steps": 120}),
+            ("waypoints",), lookahead=0.8)
+
+    paid, plain = env_with(1.0), env_with(0.0)
+    obs, _ = paid.reset(seed=3)
+    plain.reset(seed=3)
+    planner = make("astar", paid.unwrapped)
+    reach = 2 * paid.unwrapped.cfg.robot.radius
+    per_episode, totals = np.zeros(4), []
+    for _ in range(400):
+        actions = planner(obs)
+        shown = obs["waypoints"].copy()
+        obs, r_paid, _, _, info = paid.step(actions)
+        _, r_plain, _, _, _ = plain.step(actions)
+        extra = r_paid - r_plain
+        assert np.isin(np.round(extra, 5), [0.0, 1.0]).all()
+        robot = obs["robot"].copy()
+        if info["done"].any():  # an ended episode was paid where it ended
+            robot[info["done"]] = info["final_obs"]["robot"][info["done"]]
+        for b in np.flatnonzero(extra > 0.5):  # a waypoint within reach when paid
+            assert np.linalg.norm(shown[b] - robot[b, :2], axis=1).min() < reach + 1e-6
+        per_episode += extra
+        for b in np.flatnonzero(info["done"]):
+            totals.append(per_episode[b])
+            per_episode[b] = 0.0
+    assert len(totals) >= 4 and max(totals) <= 6 and sum(totals) >= 4

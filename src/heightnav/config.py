@@ -379,6 +379,12 @@ class RewardConfig:
     0: off (the TurtleBot)."""
     time_penalty: float = 0.025
     """Constant penalty per step."""
+    waypoint_reward: float = 0.0
+    """Reward for each A* waypoint (the ``waypoints`` input, ``astar_cnn``) the robot
+    reaches: within two robot radii, the waypoint nearer the goal than the robot, once per
+    waypoint and episode. The authors' A*+CNN: 1 (``crowd_sim_tb2_obs_hierarchy.py``
+    ``calc_reward``; the paper text calls it a heading-direction reward). 0: off. Only a
+    policy that reads the waypoints gets it."""
 
 
 @dataclass

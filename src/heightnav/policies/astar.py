@@ -322,6 +322,12 @@ class PlannerInputs:
     def __init__(self, env: Any, keys: tuple[str, ...], lookahead: float = 0.8) -> None:
         self.keys = tuple(k for k in keys if k in PLANNER_KEYS)
         self.follower = AStarPurePursuit(env, lookahead=lookahead) if self.keys else None
+        # reward.waypoint_reward: the authors' A*+CNN bonus for each waypoint reached
+        self.waypoint_reward = (float(env.cfg.reward.waypoint_reward)
+                                if "waypoints" in self.keys else 0.0)
+        self._shown: np.ndarray | None = None  # the waypoints each env's episode shows
+        self._episode: np.ndarray | None = None  # (seed, goal x, goal y) of each env's
+        self._visited: np.ndarray | None = None
 
     def bind(self, env: Any) -> None:
         if self.follower is not None:
@@ -332,9 +338,33 @@ class PlannerInputs:
             return obs
         if "waypoints" in self.keys:
             obs["waypoints"] = self.follower.waypoints(6).astype(np.float32)
+            if self.waypoint_reward:
+                self._new_episodes(obs["waypoints"])
         if "subgoal" in self.keys:
             obs["subgoal"] = self.follower.subgoals().astype(np.float32)
         return obs
+
+    def _new_episodes(self, shown: np.ndarray) -> None:
+        """Forget the visited waypoints of every env whose episode changed."""
+        s = self.follower.env.state
+        episode = np.stack([s.seed.astype(np.float64), s.goal[:, -1, 0], s.goal[:, -1, 1]], 1)
+        if self._episode is None or self._episode.shape != episode.shape:
+            self._visited = np.zeros(shown.shape[:2], bool)
+        else:
+            self._visited[(episode != self._episode).any(1)] = False
+        self._episode, self._shown = episode, shown.copy()
+
+    def _waypoint_bonus(self, robot: np.ndarray) -> np.ndarray:
+        """The step's waypoint reward per env from the robot states (B, 7) the step ended
+        in (an ended episode's own final state), marking the reached waypoints visited."""
+        pos, goal = robot[:, None, :2], robot[:, None, 2:4]
+        reach = 2.0 * self.follower.env.cfg.robot.radius
+        arrived = ((np.linalg.norm(self._shown - pos, axis=-1) < reach)
+                   & (np.linalg.norm(self._shown - goal, axis=-1)
+                      < np.linalg.norm(goal - pos, axis=-1)))
+        new = arrived & ~self._visited
+        self._visited |= new
+        return np.where(new.any(1), self.waypoint_reward, 0.0)
 
     def after_step(self, obs: dict[str, np.ndarray], info: dict[str, Any]
                    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -343,6 +373,11 @@ class PlannerInputs:
             return obs, info
         final = info.get("final_obs")
         ended = np.flatnonzero(info["done"]) if final is not None else np.zeros(0, int)
+        if self.waypoint_reward and self._shown is not None:
+            robot = np.array(obs["robot"], np.float64)
+            if len(ended):
+                robot[ended] = final["robot"][ended]  # where the ending episodes ended
+            info["planner_reward"] = self._waypoint_bonus(robot)
         # paths planned for the episodes that just ended, before the new ones replace them
         ending = {int(b): self.follower.cached_path(int(b)) for b in ended}
         obs = self(obs)

@@ -64,4 +64,7 @@ class ObservationWrapper:
     def step(self, actions: np.ndarray) -> tuple:
         obs, reward, term, trunc, info = self.env.step(actions)
         obs, info = self.inputs.after_step(obs, info)
+        bonus = info.pop("planner_reward", None)  # e.g. reward.waypoint_reward
+        if bonus is not None:
+            reward = reward + bonus.astype(reward.dtype)
         return obs, reward, term, trunc, info
