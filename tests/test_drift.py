@@ -127,8 +127,17 @@ def test_moved_obstacles_move_by_the_distance_in_the_world_only():
     assert moved > 0.8 * (moved + failed)
 
 
-def test_drifted_obstacles_keep_clear_of_each_other_the_start_the_goal_and_the_people():
-    env = _env({**EVERYTHING, "drift.unmapped_placement": "random"}, n=48)
+TIGHT = {"obstacles.min_gap": 0.1, "obstacles.count_min": 12, "obstacles.count_max": 12,
+         "drift.moved_fraction": 0.8, "drift.move_distance": 0.5}
+"""Obstacles placed 0.1 m apart, most of them moved: a move into a neighbour (placed
+before or after it) is likely unless the placement refuses it."""
+
+
+@pytest.mark.parametrize("overrides", [{**EVERYTHING, "drift.unmapped_placement": "random"},
+                                       TIGHT], ids=["everything", "tight"])
+def test_drifted_obstacles_keep_clear_of_each_other_the_start_the_goal_and_the_people(
+        overrides):
+    env = _env(overrides, n=48)
     env.reset(seed=5)
     s = env.state
     h = s.pos.shape[1] - 1
