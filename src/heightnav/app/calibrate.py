@@ -32,14 +32,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="seconds between a person's windows")
     c.add_argument("--max-windows", type=int, default=400,
                    help="windows per recording (drawn with --seed; 0: all)")
-    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--seed", type=int, default=0,
+                   help="the seed that draws the windows kept by --max-windows")
     c.add_argument("--fit-on", action="append", default=None, metavar="SCENE",
                    help="fit on these recordings only (repeat; they must be among the "
                         "recordings) and test on each of the others, instead of leaving "
                         "one scene out at a time; --scenario-out then uses them too")
     c.add_argument("--no-holdout", action="store_true",
                    help="skip the leave-one-scene-out table (only --scenario-out)")
-    c.add_argument("--out", type=Path, default=Path("results/calibration"))
+    c.add_argument("--out", type=Path, default=Path("results/calibration"),
+                   help="folder of ade_fde.md and fit.json")
     c.add_argument("--scenario-out", type=Path, default=None,
                    help="write the parameters fitted on every recording as a scenario")
     c.add_argument("--scenario-model", choices=["orca", "social_force"], default="orca",

@@ -97,6 +97,30 @@ height_atrium:
     episodes: 500
     success:
       atrium: 0.992
+height_calibrated:
+  weights: height_calibrated.npz
+  sha256: 4dc542de562044c2ca04e2f9047311ea86182c5ad172b8759ee44b7075fefa32
+  network: height
+  trained_on: train_calibrated_univ3 (a training mix)
+  env_steps: 10002432
+  seed: 0
+  weights_commit: uncommitted
+  card: models/height_calibrated/README.md
+  run: models/height_calibrated/run
+  run_commit: uncommitted
+  test:
+    records: models/height_calibrated/run/eval.json.gz
+    episodes: 500
+    success:
+      train: 0.866
+      social_force_crowd: 0.828
+      fast_crowd: 0.708
+      replay_eth: 0.628
+      replay_hotel: 0.654
+      replay_univ: 0.244
+      replay_zara1: 0.638
+      replay_zara2: 0.6
+      train_calibrated_univ3: 0.658
 height_drift:
   weights: height_drift.npz
   sha256: 53c94b14185b0973ec0d322284f7f1aec7457ae6ea2faaf668ad1524721a0fdd
