@@ -229,6 +229,9 @@ def speed_distribution(win: Windows) -> dict[str, float]:
 
 
 class _SFState(NamedTuple):
+    """The fields of ``sim.state.State`` the social-force kernel reads (numba compiles the
+    kernel for this tuple as for the simulator's; a window needs no more of a state)."""
+
     pos: np.ndarray
     vel: np.ndarray
     pref: np.ndarray
@@ -242,6 +245,9 @@ class _SFState(NamedTuple):
 
 
 class _SFParams(NamedTuple):
+    """The fields of ``sim.state.Params`` the social-force kernel reads; a recording has no
+    arena, so ``half`` puts the walls out of reach."""
+
     time_step: float
     sf_relaxation_time: float
     sf_agent_strength: float
