@@ -107,6 +107,10 @@ sensors:
   occupancy_grid: false
   grid_size: 32
   grid_resolution: 0.25
+  point_cloud_source: map
+  lidar_range_noise_std: 0.0
+  lidar_dropout: 0.0
+  fused_tolerance: 0.1
 reward:
   variant: paper
   reverse_scale: 0.1
@@ -118,10 +122,23 @@ reward:
   spin_scale: 0.05
   spin_in_place_penalty: 0.0
   time_penalty: 0.025
+  waypoint_reward: 0.0
 map:
   file: ''
   min_blob_cells: 0
   robot_start_regions: []
   robot_goal_regions: []
   human_regions: []
+drift:
+  moved_fraction: 0.0
+  move_distance: 0.5
+  rotation: 0.0
+  removed_fraction: 0.0
+  unmapped_count: 0
+  unmapped_size:
+  - 0.4
+  - 0.8
+  unmapped_placement: random
+  map_obstacles: false
+  max_tries: 20
 robot_model: ''
