@@ -122,7 +122,7 @@ def test_heightnav_calibrate_writes_the_table_the_fits_and_a_loadable_scenario(t
     record = json.loads((tmp_path / "out" / "fit.json").read_text())
     assert record["windows"] == {"hotel": 40, "zara1": 40}
     fold = record["folds"]["hotel"]["orca"]
-    assert fold["fit"]["objective"] <= fold["fit"]["default_objective"]
+    assert fold["fit"]["objective"] < fold["fit"]["default_objective"]  # the fit moved
     cfg = load_scenario(scenario)
     assert "Fit: heightnav calibrate" in scenario.read_text()
     assert cfg.humans.pref_speed_max == pytest.approx(

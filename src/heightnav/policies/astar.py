@@ -258,10 +258,15 @@ class AStarPurePursuit:
         self.env = env
         self._paths.clear()
 
+    def episode_key(self, b: int) -> tuple[int, float, float]:
+        """What tells env b's episodes apart: its seed and the robot's goal."""
+        s = self.env.state
+        return int(s.seed[b]), float(s.goal[b, -1, 0]), float(s.goal[b, -1, 1])
+
     def path(self, b: int) -> np.ndarray:
         """The current episode's path of env b (planned once per episode)."""
         s = self.env.state
-        key = (int(s.seed[b]), float(s.goal[b, -1, 0]), float(s.goal[b, -1, 1]))
+        key = self.episode_key(b)
         cached = self._paths.get(b)
         if cached is None or cached[0] != key:
             robot = s.pos[b, -1]
@@ -326,7 +331,7 @@ class PlannerInputs:
         self.waypoint_reward = (float(env.cfg.reward.waypoint_reward)
                                 if "waypoints" in self.keys else 0.0)
         self._shown: np.ndarray | None = None  # the waypoints each env's episode shows
-        self._episode: np.ndarray | None = None  # (seed, goal x, goal y) of each env's
+        self._episode: list[tuple] = []  # each env's episode (AStarPurePursuit.episode_key)
         self._visited: np.ndarray | None = None
 
     def bind(self, env: Any) -> None:
@@ -346,12 +351,11 @@ class PlannerInputs:
 
     def _new_episodes(self, shown: np.ndarray) -> None:
         """Forget the visited waypoints of every env whose episode changed."""
-        s = self.follower.env.state
-        episode = np.stack([s.seed.astype(np.float64), s.goal[:, -1, 0], s.goal[:, -1, 1]], 1)
-        if self._episode is None or self._episode.shape != episode.shape:
+        episode = [self.follower.episode_key(b) for b in range(shown.shape[0])]
+        if len(episode) != len(self._episode):
             self._visited = np.zeros(shown.shape[:2], bool)
         else:
-            self._visited[(episode != self._episode).any(1)] = False
+            self._visited[[a != b for a, b in zip(episode, self._episode, strict=True)]] = False
         self._episode, self._shown = episode, shown.copy()
 
     def _waypoint_bonus(self, robot: np.ndarray) -> np.ndarray:
