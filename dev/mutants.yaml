@@ -183,8 +183,8 @@
   tests: [tests/test_deploy.py, tests/test_ros.py]
 - id: integrator-limits-swapped
   file: src/heightnav/deploy/controller.py
-  find: "                                      self.v_max, self.w_max)"
-  replace: "                                      self.w_max, self.v_max)"
+  find: "                                      self.v_max, self.w_max, self.forward_only)"
+  replace: "                                      self.w_max, self.v_max, self.forward_only)"
   tests: [tests/test_deploy.py, tests/test_ros.py]
 - id: ros-odom-stale-ignored
   file: src/heightnav/deploy/ros_node.py
@@ -442,3 +442,28 @@
   find: "        new = arrived & ~self._visited"
   replace: "        new = arrived"
   tests: [tests/test_planners.py]
+- id: forward-only-still-reverses
+  file: src/heightnav/sim/actions.py
+  find: "    lowest = 0.0 if forward_only else -max_speed"
+  replace: "    lowest = -max_speed"
+  tests: [tests/test_drl_vo_faithful.py]
+- id: grid-velocity-not-rotated
+  file: src/heightnav/sim/sensors.py
+  find: "                        out[2 * g + r, col] = -s * humans[k, 2] + c * humans[k, 3]"
+  replace: "                        out[2 * g + r, col] = humans[k, 3]"
+  tests: [tests/test_drl_vo_faithful.py]
+- id: vo-cone-not-wrapped
+  file: src/heightnav/policies/vo_heading.py
+  find: "    into = np.abs(_wrap(np.arctan2(ry, rx) - bearing[:, None, :])) <= half_angle[:, None, :]"
+  replace: "    into = np.abs(np.arctan2(ry, rx) - bearing[:, None, :]) <= half_angle[:, None, :]"
+  tests: [tests/test_drl_vo_faithful.py]
+- id: vo-heading-ignores-the-robot-speed
+  file: src/heightnav/policies/vo_heading.py
+  find: "    rx = speed[:, None, None] * np.cos(theta)[None, :, None] - vel[:, None, :, 0]"
+  replace: "    rx = 0.5 * np.cos(theta)[None, :, None] - vel[:, None, :, 0]"
+  tests: [tests/test_drl_vo_faithful.py]
+- id: trained-network-forgets-its-robot
+  file: src/heightnav/policies/spec.py
+  find: "KEPT_DESIGN = ((\"sensors\", \"grid_velocity\"), (\"robot\", \"reverse\"))"
+  replace: "KEPT_DESIGN = ((\"sensors\", \"grid_velocity\"),)"
+  tests: [tests/test_drl_vo_faithful.py]

@@ -234,6 +234,9 @@ class RobotConfig:
     """Robot body radius (m)."""
     max_speed: float = 0.5
     """Translational speed limit |v| (m/s)."""
+    reverse: bool = True
+    """The robot may drive backwards (v down to -max_speed); False: v in [0, max_speed]
+    (DRL-VO's forward-only robot)."""
     max_rotation: float = 1.0
     """Rotational speed limit |w| (rad/s)."""
     delta_speed: float = 0.05
@@ -334,6 +337,10 @@ class SensorConfig:
     """Cells per side of the occupancy grid."""
     grid_resolution: float = 0.25
     """Cell side of the occupancy grid (m)."""
+    grid_velocity: bool = False
+    """The occupancy grid also holds each detected person's velocity in the cells it
+    covers (robot frame, m/s): ``human_grid`` becomes (3, G, G) = occupancy, forward and
+    left velocity (DRL-VO's pedestrian kinematic map). Needs ``occupancy_grid``."""
     point_cloud_source: str = "map"
     """What ``point_cloud`` holds. 'map': rays cast on the robot's map (the paper's
     "artificial" point cloud). 'lidar': rays cast on the true world with the people in
@@ -385,6 +392,11 @@ class RewardConfig:
     waypoint and episode. The authors' A*+CNN: 1 (``crowd_sim_tb2_obs_hierarchy.py``
     ``calc_reward``; the paper text calls it a heading-direction reward). 0: off. Only a
     policy that reads the waypoints gets it."""
+    vo_heading_reward: float = 0.0
+    """Weight of DRL-VO's heading reward (Xie and Dames; theirs 0.6): each step,
+    weight * (pi/6 - |d|), d the direction nearest the pure-pursuit sub-goal that leaves
+    every detected person's velocity obstacle (:mod:`heightnav.policies.vo_heading`). 0:
+    off. Only a policy that reads the sub-goal (``drl_vo``) gets it."""
 
 
 @dataclass
@@ -898,6 +910,8 @@ def _validate(cfg: ScenarioConfig) -> None:
            "must be in (0, 360]")
     _check(s.num_rays >= 1, "sensors.num_rays", s.num_rays, "must be >= 1")
     _check(s.grid_size >= 1, "sensors.grid_size", s.grid_size, "must be >= 1")
+    _check(s.occupancy_grid or not s.grid_velocity, "sensors.grid_velocity",
+           s.grid_velocity, "needs sensors.occupancy_grid: true")
     _validate_sensing_and_drift(cfg)
 
     if cfg.map.file:

@@ -44,6 +44,8 @@ def _observation_space(env) -> spaces.Dict:
         elif key == "human_grid":
             low = np.zeros(shape, np.float32)
             high = np.ones(shape, np.float32)
+            if len(shape) == 3:  # sensors.grid_velocity: velocity channels after occupancy
+                low[1:], high[1:] = -4 * half, 4 * half
         else:
             # relative positions and velocities: within two arena sides (noise included)
             low = np.full(shape, -4 * half, np.float32)

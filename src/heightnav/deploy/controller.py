@@ -33,13 +33,14 @@ class ActionIntegrator:
         r = robot
         self.dv, self.dw, self.v_max, self.w_max = (r.delta_speed, r.delta_rotation,
                                                     r.max_speed, r.max_rotation)
+        self.forward_only = not r.reverse
         self.v = self.w = 0.0
 
     def apply(self, action: int) -> tuple[float, float]:
         if not 0 <= int(action) < N_ACTIONS:
             raise ValueError(f"action {action}: must be in [0, {N_ACTIONS})")
         self.v, self.w = apply_action(self.v, self.w, int(action), self.dv, self.dw,
-                                      self.v_max, self.w_max)
+                                      self.v_max, self.w_max, self.forward_only)
         return self.v, self.w
 
     def stop(self) -> None:

@@ -22,6 +22,7 @@ from numba import njit
 
 from ..sim.geometry import obstacle_distance, wall_distance
 from ..sim.wrappers import ObservationWrapper
+from .vo_heading import heading_reward
 
 
 class PathResult(NamedTuple):
@@ -252,6 +253,7 @@ class AStarPurePursuit:
         self.turn_time = float(turn_time)
         self.v_max, self.w_max = robot.max_speed, robot.max_rotation
         self.dv, self.dw = robot.delta_speed, robot.delta_rotation
+        self.forward_only = not robot.reverse
         self._paths: dict[int, tuple[tuple, np.ndarray]] = {}
 
     def bind(self, env: Any) -> None:
@@ -304,7 +306,7 @@ class AStarPurePursuit:
         v_des, w_des = holonomic_to_unicycle(u[:, 0].copy(), u[:, 1].copy(), robot[:, 4].copy(),
                                              self.v_max, self.w_max, self.turn_time, False)
         return nearest_actions(v_des, w_des, robot[:, 5].copy(), robot[:, 6].copy(), self.dv,
-                            self.dw, self.v_max, self.w_max)
+                            self.dw, self.v_max, self.w_max, forward_only=self.forward_only)
 
 
 PLANNER_KEYS = ("waypoints", "subgoal")
@@ -330,6 +332,9 @@ class PlannerInputs:
         # reward.waypoint_reward: the authors' A*+CNN bonus for each waypoint reached
         self.waypoint_reward = (float(env.cfg.reward.waypoint_reward)
                                 if "waypoints" in self.keys else 0.0)
+        # reward.vo_heading_reward: DRL-VO's reward for facing the free direction
+        self.heading_reward = (float(env.cfg.reward.vo_heading_reward)
+                               if "subgoal" in self.keys else 0.0)
         self._shown: np.ndarray | None = None  # the waypoints each env's episode shows
         self._episode: list[tuple] = []  # each env's episode (AStarPurePursuit.episode_key)
         self._visited: np.ndarray | None = None
@@ -397,7 +402,22 @@ class PlannerInputs:
                     pos = final["robot"][b, :2].astype(np.float64)
                     final["subgoal"][b] = pure_pursuit_subgoal(path, pos,
                                                                self.follower.lookahead)
+        if self.heading_reward:
+            bonus = self._heading_bonus(obs, final, ended)
+            info["planner_reward"] = info.get("planner_reward", 0.0) + bonus
         return obs, info
+
+    def _heading_bonus(self, obs: dict[str, np.ndarray], final: dict[str, np.ndarray] | None,
+                       ended: np.ndarray) -> np.ndarray:
+        """The step's DRL-VO heading reward per env, from the state the step ended in (an
+        ended episode's own final observation and sub-goal)."""
+        keys = ("robot", "humans", "human_mask", "subgoal")
+        at = {k: np.array(obs[k]) for k in keys}
+        if len(ended):
+            for k in keys:
+                at[k][ended] = final[k][ended]
+        return heading_reward(at["robot"], at["humans"], at["human_mask"], at["subgoal"],
+                              self.follower.env.cfg.robot.radius, self.heading_reward)
 
     @classmethod
     def for_policy(cls, env: Any, policy: Any) -> PlannerInputs:

@@ -373,7 +373,10 @@ class DRLVO(RecurrentActorCritic):
     """DRL-VO (Xie and Dames): a 2D CNN over the people's occupancy grid, the point-cloud
     CNN over the lidar and an MLP over the robot state with its pure-pursuit sub-goal,
     into the GRU core. The authors' HEIGHT code has no DRL-VO network, so its sizes are
-    ours: three 3x3 stride-2 convolutions (16/32/32) and 64 numbers per input."""
+    ours: three 3x3 stride-2 convolutions (16/32/32) and 64 numbers per input. On a
+    scenario with ``sensors.grid_velocity`` the grid CNN reads the occupancy and the two
+    velocity channels (Xie and Dames' pedestrian kinematic map; the forward-only robot and
+    the heading reward of their DRL-VO are the scenario's: configs/table2_faithful_drl_vo.yaml)."""
 
     obs_keys = ("robot", "lidar", "human_grid", "subgoal")
     sensor_overrides = NETWORK_SENSORS["drl_vo"]
@@ -384,7 +387,7 @@ class DRLVO(RecurrentActorCritic):
         self.lidar_scale = float(lidar_scale)
         g = self.cfg.sensors.grid_size
         layers: list[nn.Module] = []
-        c_in, size = 1, g
+        c_in, size = (3 if self.cfg.sensors.grid_velocity else 1), g
         for c_out in (16, 32, 32):
             if size < 3:
                 raise ValueError(f"sensors.grid_size={g} too small for the DRL-VO grid CNN")
@@ -403,6 +406,7 @@ class DRLVO(RecurrentActorCritic):
         sub = _points_in_robot_frame(robot_raw, obs["subgoal"].float()[:, None, :], absolute=True)
         dt = self.param_dtype
         state = self.state_embed(torch.cat([robot, sub[:, 0]], dim=-1).to(dt))
-        grid = self.grid_out(self.grid_cnn(obs["human_grid"].to(dt)[:, None]))
+        grid = obs["human_grid"].to(dt)
+        grid = self.grid_out(self.grid_cnn(grid[:, None] if grid.dim() == 3 else grid))
         lidar = self.lidar_out(self.cnn(obs["lidar"].to(dt)[:, None, :] / self.lidar_scale))
         return torch.cat([grid, lidar, state], dim=-1)

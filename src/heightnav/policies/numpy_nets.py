@@ -92,8 +92,9 @@ def _conv1d_relu_stack(x: np.ndarray, convs: list[tuple[np.ndarray, np.ndarray]]
 
 
 def _conv2d_relu_stack(x: np.ndarray, convs: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
-    """(N, H, W) -> the CNN's flattened output (N, C * H' * W') in torch's order."""
-    x = x[:, None]
+    """(N, H, W) or (N, C, H, W) -> the CNN's flattened output (N, C' * H' * W') in
+    torch's order."""
+    x = x[:, None] if x.ndim == 3 else x
     for kernel, bias in convs:
         c_out, c_in, kh, kw = kernel.shape
         n, _, h, w = x.shape

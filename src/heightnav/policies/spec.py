@@ -77,7 +77,7 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     if isinstance(overrides, dict):
         overrides = [f"{k}={v}" for k, v in overrides.items()]
     extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
-    own = point_cloud_sensing(trained.scenario) if trained is not None else []
+    own = kept_settings(trained.scenario) if trained is not None else []
     world = build_world(scenario, [*own, *(overrides or []), *extra])
     cfg = world.cfg
     env = BatchedNavEnv(world, num_envs=num_envs, autoreset=autoreset)
@@ -103,6 +103,23 @@ def point_cloud_sensing(trained: ScenarioConfig) -> list[str]:
     default = SensorConfig()
     return [f"sensors.{k}={getattr(trained.sensors, k)}" for k in POINT_CLOUD_SENSING
             if getattr(trained.sensors, k) != getattr(default, k)]
+
+
+KEPT_DESIGN = (("sensors", "grid_velocity"), ("robot", "reverse"))
+"""Settings that are part of a network's design wherever it runs: the input channels it
+reads and the robot it drives (DRL-VO as its authors define it: velocity channels, a
+forward-only robot)."""
+
+
+def kept_settings(trained: ScenarioConfig) -> list[str]:
+    """Overrides for what a trained network keeps from its training scenario where that
+    is not the default: its point-cloud sensing and :data:`KEPT_DESIGN`."""
+    out = point_cloud_sensing(trained)
+    for section, key in KEPT_DESIGN:
+        value = getattr(getattr(trained, section), key)
+        if value != getattr(getattr(ScenarioConfig(), section), key):
+            out.append(f"{section}.{key}={value}")
+    return out
 
 
 @dataclass

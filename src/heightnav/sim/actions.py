@@ -4,7 +4,8 @@ exactly as the simulator does" is the sim-to-real contract; it holds because eve
 calls these functions.
 
 Action a in [0, 9) changes the commanded velocities by (dv, dw) = (a // 3 - 1, a % 3 - 1)
-steps of (delta_speed, delta_rotation), then clips them to +-(max_speed, max_rotation).
+steps of (delta_speed, delta_rotation), then clips them to +-(max_speed, max_rotation); a
+robot without reverse (``robot.reverse: false``) clips v to [0, max_speed] instead.
 """
 
 from __future__ import annotations
@@ -22,27 +23,31 @@ def action_deltas(action):
 
 
 @njit(cache=True, inline="always")
-def apply_action(v, w, action, delta_speed, delta_rotation, max_speed, max_rotation):
-    """The commanded (v, w) after ``action``: one step of each delta, clipped."""
+def apply_action(v, w, action, delta_speed, delta_rotation, max_speed, max_rotation,
+                 forward_only=False):
+    """The commanded (v, w) after ``action``: one step of each delta, clipped (v to
+    [0, max_speed] when ``forward_only``)."""
     dv, dw = action_deltas(action)
-    return (min(max_speed, max(-max_speed, v + dv * delta_speed)),
+    lowest = 0.0 if forward_only else -max_speed
+    return (min(max_speed, max(lowest, v + dv * delta_speed)),
             min(max_rotation, max(-max_rotation, w + dw * delta_rotation)))
 
 
 @njit(cache=True)
 def nearest_actions(v_des, w_des, v, w, delta_speed, delta_rotation, max_speed,
-                    max_rotation, tie_tolerance=1e-12):
+                    max_rotation, tie_tolerance=1e-12, forward_only=False):
     """Per env, the action whose next commanded (v, w) is closest to (v_des, w_des):
     squared distance with each axis normalized by its limit; costs within
     ``tie_tolerance`` of the best so far count as ties, which go to the lower index
     (planners: rounding noise must not decide; exact recovery of a command: 0).
-    The first four arguments are (B,) arrays, the rest scalars."""
+    The first four arguments are (B,) arrays, the rest scalars; ``forward_only``: the
+    robot has no reverse (:func:`apply_action`)."""
     out = np.empty(v.shape[0], np.int64)
     for b in range(v.shape[0]):
         best, best_cost = 0, 1e300
         for a in range(N_ACTIONS):
             nv, nw = apply_action(v[b], w[b], a, delta_speed, delta_rotation, max_speed,
-                                  max_rotation)
+                                  max_rotation, forward_only)
             cost = ((nv - v_des[b]) / max_speed) ** 2 + ((nw - w_des[b]) / max_rotation) ** 2
             if cost < best_cost - tie_tolerance:
                 best, best_cost = a, cost
@@ -57,4 +62,4 @@ def nearest_action(v_des: float, w_des: float, v: float, w: float, robot,
     return int(nearest_actions(np.array([v_des], float), np.array([w_des], float),
                                np.array([v], float), np.array([w], float), robot.delta_speed,
                                robot.delta_rotation, robot.max_speed, robot.max_rotation,
-                               tie_tolerance)[0])
+                               tie_tolerance, not robot.reverse)[0])

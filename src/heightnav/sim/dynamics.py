@@ -113,7 +113,7 @@ def wheel_limited(v, w, wheel_radius, track_width, wheel_speed_max):
 def _robot_motion(S, P, b, action):
     """Update the commanded (v, w) and return the executed (v, w) over this step."""
     S.v[b], S.w[b] = apply_action(S.v[b], S.w[b], action, P.delta_speed, P.delta_rotation,
-                                  P.max_speed, P.max_rotation)
+                                  P.max_speed, P.max_rotation, P.forward_only)
     v = S.v[b]
     w = S.w[b]
     hist = S.cmd_hist[b]

@@ -133,7 +133,8 @@ def observation_shapes(world: World) -> dict[str, tuple[tuple[int, ...], Any]]:
         shapes["obstacle_vertices"] = ((world.max_obstacles, 8), np.float32)
         shapes["obstacle_vertex_mask"] = ((world.max_obstacles,), np.bool_)
     if s.occupancy_grid:
-        shapes["human_grid"] = ((s.grid_size, s.grid_size), np.float32)
+        g = s.grid_size
+        shapes["human_grid"] = ((3, g, g) if s.grid_velocity else (g, g), np.float32)
     return shapes
 
 
@@ -347,8 +348,16 @@ class BatchedNavEnv:
             buf.get("obstacle_edge_mask", self._emptym),
             buf.get("obstacle_vertices", self._empty8),
             buf.get("obstacle_vertex_mask", self._emptym),
-            buf.get("human_grid", self._emptyg), sc.grid_resolution,
+            self._grid_rows(buf), sc.grid_resolution,
         )
+
+    def _grid_rows(self, buf: dict[str, np.ndarray]) -> np.ndarray:
+        """The human grid as the kernel fills it, (B, C * G, G): a view of the
+        observation's (B, G, G) or (B, 3, G, G) array."""
+        grid = buf.get("human_grid")
+        if grid is None:
+            return self._emptyg
+        return grid.reshape(grid.shape[0], -1, grid.shape[-1])
 
     def _observe(self, mask: np.ndarray) -> None:
         observe(self.state, self.params, *self._observe_args(mask))

@@ -25,7 +25,9 @@ relative to the robot (world frame); ``obstacle_vertices`` (O, 8) and
 (world frame, DS-RNN as the authors ran it); ``obstacle_edges`` (V, 4) and
 ``obstacle_edge_mask`` (V,): obstacle and wall segments ``[ax, ay, bx, by]`` relative
 to the robot; ``human_grid`` (G, G): detected humans rasterized in the robot frame
-(row = forward, column = left, robot at the centre).
+(row = forward, column = left, robot at the centre); with ``sensors.grid_velocity``
+(3, G, G): that occupancy, then each covered cell's person velocity (forward, left; m/s,
+robot frame; where discs overlap, the later person in the observation's order).
 """
 
 from __future__ import annotations
@@ -277,7 +279,10 @@ def _obstacle_vertices(S, b, rx, ry, out, out_mask):
 
 @leaf
 def _human_grid(humans, human_mask, theta, radius, res, out):
-    g = out.shape[0]
+    """``out`` (C * G, G): the C channels stacked by rows (C = 1: occupancy; 3: and the
+    velocity's forward and left components)."""
+    g = out.shape[1]
+    velocity = out.shape[0] > g
     out[:, :] = 0.0
     c = math.cos(theta)
     s = math.sin(theta)
@@ -301,3 +306,6 @@ def _human_grid(humans, human_mask, theta, radius, res, out):
                 holds = (abs(cx - fx) <= 0.5 * res) and (abs(cy - fy) <= 0.5 * res)
                 if inside or holds:
                     out[r, col] = 1.0
+                    if velocity:
+                        out[g + r, col] = c * humans[k, 2] + s * humans[k, 3]
+                        out[2 * g + r, col] = -s * humans[k, 2] + c * humans[k, 3]

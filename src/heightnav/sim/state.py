@@ -98,6 +98,7 @@ class Params(NamedTuple):
     robot_radius: float
     max_speed: float
     max_rotation: float
+    forward_only: bool
     delta_speed: float
     delta_rotation: float
     goal_dist_min: float
@@ -195,6 +196,7 @@ def make_params(cfg: ScenarioConfig, robot: Any) -> Params:
         corner_place=o.placement == "corner", corner_lo=float(o.corner_range[0]),
         corner_hi=float(o.corner_range[1]),
         robot_radius=robot.radius, max_speed=robot.max_speed, max_rotation=robot.max_rotation,
+        forward_only=not robot.reverse,
         delta_speed=robot.delta_speed, delta_rotation=robot.delta_rotation,
         goal_dist_min=r.goal_dist_min, goal_dist_max=r.goal_dist_max,
         min_crossed=r.min_crossed_obstacles, robot_tries=r.max_placement_tries,

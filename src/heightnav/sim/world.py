@@ -36,6 +36,8 @@ class RobotLimits(NamedTuple):
     delta_speed: float
     delta_rotation: float
     goal_radius: float
+    reverse: bool = True
+    """False: v stays in [0, max_speed] (``robot.reverse``)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +88,7 @@ def compile_world(cfg: ScenarioConfig) -> World:
     replay = scenario_replay(cfg)
     r = cfg.robot
     robot = RobotLimits(r.radius, r.max_speed, r.max_rotation, r.delta_speed,
-                        r.delta_rotation, cfg.goal_radius)
+                        r.delta_rotation, cfg.goal_radius, r.reverse)
     capacity = human_capacity(cfg, replay)
     return World(cfg=cfg, layout=layout, replay=replay, robot=robot,
                  params=make_params(cfg, robot), human_capacity=capacity,
