@@ -83,6 +83,24 @@ def measure_speed(recipes: list[str], rounds: int, updates: int) -> dict[str, fl
     return {r: statistics.median(v) for r, v in fps.items()}
 
 
+def parse_fps(items: list[str], recipes: list[str], parser: argparse.ArgumentParser
+              ) -> dict[str, float]:
+    """``--fps RECIPE=N`` values by recipe (a recipe of this run, N > 0)."""
+    out: dict[str, float] = {}
+    for item in items:
+        name, _, value = item.partition("=")
+        match = [r for r in recipes if r == name or _recipe_name(r) == name]
+        try:
+            speed = float(value)
+        except ValueError:
+            speed = -1.0
+        if not match or speed <= 0:
+            parser.error(f"--fps {item}: expected RECIPE=STEPS_PER_S with RECIPE one of "
+                         f"{', '.join(map(_recipe_name, recipes))} and a speed > 0")
+        out[match[0]] = speed
+    return out
+
+
 def recipe_budget(recipe: str) -> int:
     """The recipe's own training budget (env steps): its learning-rate schedule's end."""
     from heightnav.rl.config import load_train_config
@@ -187,6 +205,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--speed-updates", type=int, default=8)
     p.add_argument("--skip-training", action="store_true",
                    help="report from the runs already in OUT")
+    p.add_argument("--fps", action="append", default=[], metavar="RECIPE=STEPS_PER_S",
+                   help="take this recipe's env-steps/s from an earlier side-by-side "
+                        "measurement instead of measuring it now (say so with the result: "
+                        "e.g. when this machine is busy)")
     args = p.parse_args(argv)
     if len(args.seeds) < 2 or args.eval_episodes < 200:
         p.error("a time-to-quality result needs >= 2 seeds and >= 200 validation episodes")
@@ -199,8 +221,11 @@ def main(argv: list[str] | None = None) -> int:
         train_run(*runs[args.only_train], args.out, int(args.eval_every_steps),
                   args.eval_episodes)
         return 0
+    given = parse_fps(args.fps, args.recipe, p)
     print("speed, side by side:", flush=True)
-    fps = measure_speed(args.recipe, args.speed_rounds, args.speed_updates)
+    fps = measure_speed([r for r in args.recipe if r not in given], args.speed_rounds,
+                        args.speed_updates) if len(given) < len(args.recipe) else {}
+    fps.update(given)
     curves: dict[str, dict[int, list[tuple[int, float]]]] = {}
     for recipe in args.recipe:
         curves[recipe] = {}

@@ -55,3 +55,19 @@ def test_it_refuses_too_few_seeds_or_validation_episodes(tmp_path, capsys):
         with pytest.raises(SystemExit):
             ttq.main([str(tmp_path), "--recipe", "height", *argv])
         assert ">= 2 seeds and >= 200 validation episodes" in capsys.readouterr().err
+
+
+def test_given_speeds_replace_the_measurement_and_bad_ones_are_refused(tmp_path, capsys,
+                                                                          monkeypatch):
+    run = tmp_path / "height-seed0"
+    run.mkdir()
+    (run / "eval.csv").write_text("update,timesteps,success_rate\n1,1000,0.9\n2,2000,0.9\n")
+    monkeypatch.setattr(ttq, "measure_speed", lambda *a: pytest.fail("measured anyway"))
+    assert ttq.main([str(tmp_path), "--recipe", "height", "--skip-training",
+                     "--fps", "height=500"]) == 0
+    rows = (tmp_path / "curves.csv").read_text().splitlines()
+    assert rows[1].split(",")[3] == "2.0"  # 1000 steps at 500 env-steps/s
+    for bad in ("height=0", "height=fast", "other=100"):
+        with pytest.raises(SystemExit):
+            ttq.main([str(tmp_path), "--recipe", "height", "--skip-training", "--fps", bad])
+        assert "--fps" in capsys.readouterr().err
