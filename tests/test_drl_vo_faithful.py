@@ -139,6 +139,15 @@ def test_a_person_ahead_turns_the_free_direction_aside():
                         np.zeros(1), 0.6)[0] == 0.0
 
 
+def test_the_cone_test_wraps_at_pi():
+    """A person right behind (bearing just under pi) blocks the heading -pi, whose
+    motion points at it from the other side of the branch cut."""
+    rel_pos = np.array([[[-2.0, 0.01]]])
+    d = free_heading(rel_pos, np.zeros((1, 1, 2)), np.ones((1, 1), bool), np.array([0.5]),
+                     np.array([np.pi]), 0.6)
+    assert abs(abs(d[0]) - np.pi) > 0.3  # turned aside, not straight at the person
+
+
 def test_heading_reward_is_highest_facing_a_free_subgoal():
     robot = np.array([[0.0, 0.0, 5.0, 0.0, 0.0, 0.3, 0.0],
                       [0.0, 0.0, 5.0, 0.0, math.pi, 0.3, 0.0]])  # facing away from it
