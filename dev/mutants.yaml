@@ -467,3 +467,13 @@
   find: "KEPT_DESIGN = ((\"sensors\", \"grid_velocity\"), (\"robot\", \"reverse\"))"
   replace: "KEPT_DESIGN = ((\"sensors\", \"grid_velocity\"),)"
   tests: [tests/test_drl_vo_faithful.py]
+- id: replay-bound-without-slack
+  file: src/heightnav/eval/replay_bound.py
+  find: "    slack = cell * math.sqrt(0.5)  # a cell's half diagonal: the optimistic margin"
+  replace: "    slack = 0.0"
+  tests: [tests/test_replay_bound.py]
+- id: replay-bound-ignores-the-start-delay
+  file: src/heightnav/eval/replay_bound.py
+  find: "        if k > frozen_steps:"
+  replace: "        if True:"
+  tests: [tests/test_replay_bound.py]
