@@ -454,3 +454,21 @@ def test_a_grid_over_whole_kwargs_dicts_names_each_trial_by_its_pairs(tmp_path):
         "height-policy_kwargs=hh_heads=2,human_embed_size=32", "height-policy_kwargs=defaults"]
     for t, kw in zip(grid, kwargs, strict=True):
         assert f"policy_kwargs={json.dumps(kw)}" in t.overrides
+
+
+def test_every_shipped_sweep_spec_validates_its_trials(tmp_path):
+    """Each sweep spec among the configs (a file with a grid) expands into trials that all
+    load as training configs, the network's own sensors included (the faithful DRL-VO's
+    velocity channels need the grid its network turns on)."""
+    from pathlib import Path
+
+    import yaml
+
+    from heightnav.sweep import load_spec, trials
+
+    root = Path(__file__).resolve().parents[1] / "configs"
+    specs = [p for p in sorted(root.glob("*.yaml"))
+             if "grid" in (yaml.safe_load(p.read_text()) or {})]
+    assert any(p.name == "table2_faithful_drl_vo.yaml" for p in specs)
+    for path in specs:
+        assert trials(load_spec(path), tmp_path / path.stem), path.name
