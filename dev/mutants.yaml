@@ -477,3 +477,8 @@
   find: "        if k > frozen_steps:"
   replace: "        if True:"
   tests: [tests/test_replay_bound.py]
+- id: ros-node-acts-twice-on-one-instant
+  file: src/heightnav/deploy/ros_node.py
+  find: "        if stamp <= self.acted_stamp:"
+  replace: "        if False:"
+  tests: [tests/test_ros.py]

@@ -120,6 +120,22 @@ def test_safety_rules(node):
     assert node.reached and node.sent[-1] == (0.0, 0.0)
 
 
+@needs_ckpt
+def test_the_same_detections_twice_are_acted_on_once(node):
+    """A repeated message (the simulator bridge re-offers its first state until the node
+    answers) must not step the policy twice: one command, one integrator step."""
+    node.on_goal(_goal(-4.0, -4.0))
+    t = time.time()
+    node.on_odom(_odom(0.0, 0.0, 0.0, t=t))
+    node.on_people(_people([(2.0, 0.0)], t=t))
+    state = (len(node.sent), node.ctrl.integrator.v, node.ctrl.integrator.w)
+    node.on_people(_people([(2.0, 0.0)], t=t))
+    assert (len(node.sent), node.ctrl.integrator.v, node.ctrl.integrator.w) == state
+    node.on_odom(_odom(0.0, 0.0, 0.0, t=t + 0.1))
+    node.on_people(_people([(2.0, 0.0)], t=t + 0.1))  # a new instant: acted on
+    assert len(node.sent) == state[0] + 1
+
+
 def _scan(ranges, t=None, increment=2 * math.pi / 180):
     from sensor_msgs.msg import LaserScan
 

@@ -5,7 +5,8 @@ Policy node (``heightnav ros run --policy CKPT --map map.yaml``) subscribes to
 ``odom`` (nav_msgs/Odometry, pose in the map frame), ``people`` (geometry_msgs/PoseArray,
 detections in the map frame) and ``goal`` (geometry_msgs/PoseStamped), and publishes
 geometry_msgs/Twist on ``cmd_vel``. Each new detections message triggers one policy step
-(detectors publish at the control rate, 10 Hz). The chosen acceleration action is
+(detectors publish at the control rate, 10 Hz); a message stamped no later than the one
+last acted on is not acted on again. The chosen acceleration action is
 integrated exactly as in the simulator (v += dv, w += dw, clipped); ``cmd_vel`` carries
 what the policy's robot model executes of it (TurtleBot wheel limits), and
 ``cmd_vel_commanded`` the integrator's (v, w).
@@ -111,6 +112,10 @@ class PolicyNode(Node):
         self.odom: tuple[float, float, float, float] | None = None  # x, y, yaw, arrival
         self.people_stamp: float | None = None  # arrival (monotonic)
         self.people_header_stamp = -math.inf  # the detections' own stamp (ROS time)
+        # the stamp of the detections the policy last acted on: one action per instant (a
+        # repeated message, e.g. a simulator re-offering its first state, must not step
+        # the policy's memory and the action integrator twice)
+        self.acted_stamp = -math.inf
         self.goal: tuple[float, float] | None = None
         self.reached = False
         self.latencies: list[float] = []
@@ -304,7 +309,10 @@ class PolicyNode(Node):
                 self.get_logger().info("goal reached")
             self.reached = True
             return self._stop(None)
+        if stamp <= self.acted_stamp:
+            return  # these detections were acted on already
         self._publish(*self.ctrl.step((x, y, yaw), self.goal, people, stamp, self.scan))
+        self.acted_stamp = stamp
         self.last_command = time.monotonic()
         self.last_stop_reason = None
 
