@@ -1,0 +1,147 @@
+name: train
+world:
+  arena_size: 12.0
+  time_step: 0.1
+  max_steps: 491
+humans:
+  count_min: 5
+  count_max: 9
+  static_min: 0
+  static_max: 2
+  static_added: true
+  radius: 0.3
+  pref_speed_min: 0.4
+  pref_speed_max: 0.6
+  reactive_fraction: 0.2
+  circle_radius: 4.0
+  circle_noise: 2.0
+  mirror_goal: true
+  static_on_circle: true
+  start_clearance: 3.0
+  static_start_clearance: 1.5
+  new_goal: circle
+  goal_tolerance: 0.3
+  stuck_window: 20
+  stuck_check_interval: 10
+  stuck_speed: 0.1
+  safety_margin: 0.1
+  neighbor_dist: 10.0
+  max_neighbors: 10
+  time_horizon: 5.0
+  time_horizon_obst: 5.0
+  max_placement_tries: 100
+  robot_radius_scale: 1.0
+  freeze_unseen_within: 0.0
+  social_force_fraction: 0.0
+  social_force:
+    relaxation_time: 0.5
+    agent_strength: 7.0
+    agent_range: 0.3
+    anisotropy: 0.5
+    obstacle_strength: 50.0
+    obstacle_range: 0.2
+  replay:
+    scenes: []
+    files: {}
+    window:
+    - 0.0
+    - 1.0
+    playback_rate: 1.0
+    robot_path: across
+    path_offset: 2.0
+    start_clearance: 0.3
+    start_free_time: 1.0
+    keep_fraction: 1.0
+obstacles:
+  count_min: 8
+  count_max: 12
+  size_mean: 1.0
+  size_std: 0.6
+  size_min: 0.1
+  size_max: 5.0
+  min_gap: 1.0
+  placement: corner
+  corner_range:
+  - -5.5
+  - 3.5
+  rotate: false
+  max_placement_tries: 50
+robot:
+  radius: 0.2
+  max_speed: 0.5
+  reverse: true
+  max_rotation: 1.0
+  delta_speed: 0.05
+  delta_rotation: 0.1
+  goal_dist_min: 5.0
+  goal_dist_max: 6.0
+  start_goal_box: 4.0
+  min_crossed_obstacles: 0
+  max_placement_tries: 200
+  kinematics: diff_drive
+  wheel_radius: 0.035
+  wheel_speed_max: 11.5
+  wheel_noise_std: 0.15
+  start_delay_steps: 2
+  track_width: 0.23
+  wheelbase: 0.42
+  max_steering: 0.6
+  command_delay_steps: 1
+  observation_delay_steps: 0
+sensors:
+  num_rays: 180
+  ray_range: 25.0
+  detection_fov: 360.0
+  detection_range_min: 0.0
+  detection_range_max: 25.0
+  occlusion: true
+  detection_center_ray: false
+  max_humans: 0
+  position_noise_std: 0.0
+  velocity_noise_std: 0.0
+  lidar_with_humans: true
+  obstacle_circles: false
+  obstacle_circle_spacing: 0.4
+  max_obstacle_circles: 0
+  obstacle_vertices: false
+  obstacle_edges: false
+  occupancy_grid: true
+  grid_size: 32
+  grid_resolution: 0.25
+  grid_velocity: false
+  point_cloud_source: map
+  lidar_range_noise_std: 0.0
+  lidar_dropout: 0.0
+  fused_tolerance: 0.1
+reward:
+  variant: paper
+  reverse_scale: 0.1
+  goal_reward: 20.0
+  collision_penalty: -20.0
+  goal_radius: 0.3
+  discomfort_dist: 0.25
+  potential_scale: 4.0
+  spin_scale: 0.05
+  spin_in_place_penalty: 0.0
+  time_penalty: 0.025
+  waypoint_reward: 0.0
+  vo_heading_reward: 0.0
+map:
+  file: ''
+  min_blob_cells: 0
+  robot_start_regions: []
+  robot_goal_regions: []
+  human_regions: []
+drift:
+  moved_fraction: 0.0
+  move_distance: 0.5
+  rotation: 0.0
+  removed_fraction: 0.0
+  unmapped_count: 0
+  unmapped_size:
+  - 0.4
+  - 0.8
+  unmapped_placement: random
+  map_obstacles: false
+  max_tries: 20
+robot_model: ''
