@@ -223,9 +223,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     given = parse_fps(args.fps, args.recipe, p)
     print("speed, side by side:", flush=True)
-    fps = measure_speed([r for r in args.recipe if r not in given], args.speed_rounds,
-                        args.speed_updates) if len(given) < len(args.recipe) else {}
-    fps.update(given)
+    fps = {**measure_speed([r for r in args.recipe if r not in given], args.speed_rounds,
+                           args.speed_updates), **given}
     curves: dict[str, dict[int, list[tuple[int, float]]]] = {}
     for recipe in args.recipe:
         curves[recipe] = {}

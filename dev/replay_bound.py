@@ -3,7 +3,7 @@ some collision-free motion reaches the goal (heightnav.eval.replay_bound: an opt
 holonomic robot that knows where everybody will walk), an upper bound on any policy's
 success there.
 
-    python dev/replay_bound.py [--episodes 500] [--out results/calibration/replay_bound.md]
+    python dev/replay_bound.py [--episodes 500] [--out FILE]   # FILE: the table alone
 """
 
 from __future__ import annotations

@@ -38,11 +38,25 @@ def test_forward_only_clips_the_speed_at_zero_and_nothing_else():
     assert apply_action(0.0, 0.0, slow, 0.05, 0.1, 0.5, 1.0) == (-0.05, 0.1)
     assert apply_action(0.0, 0.0, slow, 0.05, 0.1, 0.5, 1.0, True) == (0.0, 0.1)
     assert apply_action(0.3, 0.0, slow, 0.05, 0.1, 0.5, 1.0, True) == pytest.approx((0.25, 0.1))
-    v = np.zeros(1)
-    # to stop from 0, "keep" and "slow down" tie without reverse: the lower index wins
-    assert nearest_actions(np.array([-0.5]), np.zeros(1), v, v, 0.05, 0.1, 0.5, 1.0,
-                           forward_only=True)[0] == 1
-    assert nearest_actions(np.array([-0.5]), np.zeros(1), v, v, 0.05, 0.1, 0.5, 1.0)[0] == 1
+
+
+def test_the_planners_action_choice_needs_no_forward_only_argument():
+    """nearest_actions ignores the reverse limit; on a forward-only robot the action it
+    picks executes exactly as the best action under the limit would (the clipped "slow
+    down" equals "keep" at v = 0 and wins ties by its lower index)."""
+    rng = np.random.default_rng(2)
+    lim = (0.05, 0.1, 0.5, 1.0)
+    v = np.round(rng.uniform(0.0, 0.5, 400) / 0.05) * 0.05
+    v[:100] = 0.0
+    w = np.round(rng.uniform(-1.0, 1.0, 400) / 0.1) * 0.1
+    v_des, w_des = rng.uniform(-0.5, 0.5, 400), rng.uniform(-1.0, 1.0, 400)
+    chosen = nearest_actions(v_des, w_des, v, w, *lim)
+    for b in range(400):
+        got = apply_action(v[b], w[b], chosen[b], *lim, True)
+        costs = [((nv - v_des[b]) / 0.5) ** 2 + ((nw - w_des[b]) / 1.0) ** 2
+                 for nv, nw in (apply_action(v[b], w[b], a, *lim, True) for a in range(9))]
+        best = apply_action(v[b], w[b], int(np.argmin(costs)), *lim, True)
+        assert got == pytest.approx(best, abs=1e-12)
 
 
 @pytest.mark.parametrize("reverse", [True, False])

@@ -62,7 +62,8 @@ def test_given_speeds_replace_the_measurement_and_bad_ones_are_refused(tmp_path,
     run = tmp_path / "height-seed0"
     run.mkdir()
     (run / "eval.csv").write_text("update,timesteps,success_rate\n1,1000,0.9\n2,2000,0.9\n")
-    monkeypatch.setattr(ttq, "measure_speed", lambda *a: pytest.fail("measured anyway"))
+    monkeypatch.setattr(ttq, "measure_speed",
+                        lambda recipes, *a: pytest.fail("measured anyway") if recipes else {})
     assert ttq.main([str(tmp_path), "--recipe", "height", "--skip-training",
                      "--fps", "height=500"]) == 0
     rows = (tmp_path / "curves.csv").read_text().splitlines()

@@ -221,14 +221,14 @@ def training_worlds(checkpoint: str | Path) -> list[tuple[Any, float]]:
     scenario, and those of its ``mix`` with the run's overrides and the network's
     sensors."""
     from ..core.checkpoint import load_checkpoint
-    from ..policies import sensor_overrides
+    from ..policies import sensor_override_args
     from ..policies.spec import network_from_checkpoint
     from ..rl.config import load_train_config
 
     data = load_checkpoint(checkpoint)
     main = network_from_checkpoint(data, checkpoint)[1]
     cfg = load_train_config(data["config"])
-    worlds = cfg.mix_worlds([f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()])
+    worlds = cfg.mix_worlds(sensor_override_args(cfg.policy))
     return [(main, 1.0 - sum(share for _, share in worlds)), *worlds]
 
 

@@ -80,6 +80,12 @@ def sensor_overrides(name: str) -> dict[str, Any]:
     return {}
 
 
+def sensor_override_args(name: str) -> list[str]:
+    """:func:`sensor_overrides` as ``section.field=value`` override strings, in the form
+    ``build_world`` and ``load_scenario`` take (after the caller's own overrides)."""
+    return [f"{k}={v}" for k, v in sensor_overrides(name).items()]
+
+
 def make(name: str, env: Any = None, **overrides: Any):
     """Build the registered policy ``name``.
 

@@ -253,7 +253,6 @@ class AStarPurePursuit:
         self.turn_time = float(turn_time)
         self.v_max, self.w_max = robot.max_speed, robot.max_rotation
         self.dv, self.dw = robot.delta_speed, robot.delta_rotation
-        self.forward_only = not robot.reverse
         self._paths: dict[int, tuple[tuple, np.ndarray]] = {}
 
     def bind(self, env: Any) -> None:
@@ -306,7 +305,7 @@ class AStarPurePursuit:
         v_des, w_des = holonomic_to_unicycle(u[:, 0].copy(), u[:, 1].copy(), robot[:, 4].copy(),
                                              self.v_max, self.w_max, self.turn_time, False)
         return nearest_actions(v_des, w_des, robot[:, 5].copy(), robot[:, 6].copy(), self.dv,
-                            self.dw, self.v_max, self.w_max, forward_only=self.forward_only)
+                            self.dw, self.v_max, self.w_max)
 
 
 PLANNER_KEYS = ("waypoints", "subgoal")
@@ -412,8 +411,9 @@ class PlannerInputs:
         """The step's DRL-VO heading reward per env, from the state the step ended in (an
         ended episode's own final observation and sub-goal)."""
         keys = ("robot", "humans", "human_mask", "subgoal")
-        at = {k: np.array(obs[k]) for k in keys}
-        if len(ended):
+        at = {k: obs[k] for k in keys}
+        if len(ended):  # copies, with the ended rows from their own final observation
+            at = {k: v.copy() for k, v in at.items()}
             for k in keys:
                 at[k][ended] = final[k][ended]
         return heading_reward(at["robot"], at["humans"], at["human_mask"], at["subgoal"],

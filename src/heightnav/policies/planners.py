@@ -65,7 +65,6 @@ class _Planner:
         self.w_max = robot.max_rotation
         self.dv = robot.delta_speed
         self.dw = robot.delta_rotation
-        self.forward_only = not robot.reverse
         self.dt = cfg.world.time_step
         self.half = world.arena_half
 
@@ -80,7 +79,7 @@ class _Planner:
     def _map(self, v_des, w_des, v, w):
         return nearest_actions(np.ascontiguousarray(v_des), np.ascontiguousarray(w_des),
                             np.ascontiguousarray(v), np.ascontiguousarray(w), self.dv, self.dw,
-                            self.v_max, self.w_max, forward_only=self.forward_only)
+                            self.v_max, self.w_max)
 
 
 # ----------------------------------------------------------------------------------- DWA

@@ -25,7 +25,6 @@ class GoalSeeker:
         self.w_max = robot.max_rotation
         self.dv = robot.delta_speed
         self.dw = robot.delta_rotation
-        self.forward_only = not robot.reverse
         self.lookahead = lookahead
         self.gain = gain
 
@@ -59,8 +58,7 @@ class GoalSeeker:
         v_des = np.where(front < 0.15, 0.0, v_des)
         return nearest_actions(np.ascontiguousarray(v_des), np.ascontiguousarray(w_des),
                                np.ascontiguousarray(v), np.ascontiguousarray(w), self.dv,
-                               self.dw, self.v_max, self.w_max,
-                               forward_only=self.forward_only)
+                               self.dw, self.v_max, self.w_max)
 
 
 class StandStill:
@@ -71,11 +69,9 @@ class StandStill:
     def __init__(self, env) -> None:
         r = env.world.robot
         self.limits = (r.delta_speed, r.delta_rotation, r.max_speed, r.max_rotation)
-        self.forward_only = not r.reverse
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         robot = obs["robot"].astype(np.float64)
         zeros = np.zeros(len(robot))
         return nearest_actions(zeros, zeros, np.ascontiguousarray(robot[:, 5]),
-                               np.ascontiguousarray(robot[:, 6]), *self.limits,
-                               forward_only=self.forward_only)
+                               np.ascontiguousarray(robot[:, 6]), *self.limits)

@@ -44,7 +44,7 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
     from ..modelfile import shipped_model, shipped_names
     from ..sim.env import BatchedNavEnv
     from ..sim.world import build_world
-    from . import NETWORKS, PLANNERS, make, sensor_overrides
+    from . import NETWORKS, PLANNERS, make, sensor_override_args
 
     if runtime not in RUNTIMES:
         raise ValueError(f"runtime {runtime!r}: one of {', '.join(RUNTIMES)}")
@@ -76,7 +76,7 @@ def resolve(spec: str, scenario: str | Path | ScenarioConfig = "train",
             f"({', '.join(shipped_names())}), {UNTRAINED}<network> or a checkpoint file")
     if isinstance(overrides, dict):
         overrides = [f"{k}={v}" for k, v in overrides.items()]
-    extra = [f"{k}={v}" for k, v in sensor_overrides(name).items()]
+    extra = sensor_override_args(name)
     own = kept_settings(trained.scenario) if trained is not None else []
     world = build_world(scenario, [*own, *(overrides or []), *extra])
     cfg = world.cfg

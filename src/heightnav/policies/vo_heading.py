@@ -72,17 +72,13 @@ def heading_reward(robot: np.ndarray, humans: np.ndarray, human_mask: np.ndarray
     """The step's heading reward per env from an observation: ``robot`` (B, 7), ``humans``
     (B, M, 4) (relative positions and velocities, world frame), ``human_mask`` (B, M) and
     the pure-pursuit ``subgoal`` (B, 2, world frame)."""
+    # the networks' own NumPy frame rules (imported here: that module is heavy to import)
+    from .numpy_nets import _points_in_robot_frame, _robot_frame
+
     robot = robot.astype(np.float64)
-    c, s = np.cos(robot[:, 4])[:, None], np.sin(robot[:, 4])[:, None]
-
-    def to_robot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return np.stack([c * x + s * y, -s * x + c * y], axis=-1)
-
-    h = humans.astype(np.float64)
-    rel_pos, vel = to_robot(h[..., 0], h[..., 1]), to_robot(h[..., 2], h[..., 3])
-    d = subgoal.astype(np.float64) - robot[:, :2]
-    sub = to_robot(d[:, None, 0], d[:, None, 1])[:, 0]
-    preferred = np.arctan2(sub[:, 1], sub[:, 0])
-    d_theta = free_heading(rel_pos, vel, human_mask.astype(bool), robot[:, 5], preferred,
-                           CONE_RADII * robot_radius)
+    _, rel = _robot_frame(robot, humans.astype(np.float64))
+    sub = _points_in_robot_frame(robot, subgoal.astype(np.float64)[:, None], absolute=True)
+    preferred = np.arctan2(sub[:, 0, 1], sub[:, 0, 0])
+    d_theta = free_heading(rel[..., :2], rel[..., 2:], human_mask.astype(bool), robot[:, 5],
+                           preferred, CONE_RADII * robot_radius)
     return weight * (ANGLE_THRESHOLD - np.abs(d_theta))

@@ -153,12 +153,12 @@ class TrainConfig:
         _check(dev in ("auto", "cpu", "cuda") or (dev.startswith("cuda:")
                and dev[5:].isdigit()), "device", self.device,
                "must be auto, cpu, cuda or cuda:N")
-        from ..policies import NETWORKS, sensor_overrides
+        from ..policies import NETWORKS, sensor_override_args
 
         _check(self.policy in NETWORKS, "policy", self.policy,
                f"not a trainable network ({', '.join(NETWORKS)})")
         # the worlds as the trainer builds them: the network's sensors after the overrides
-        sensors = [f"{k}={v}" for k, v in sensor_overrides(self.policy).items()]
+        sensors = sensor_override_args(self.policy)
         load_scenario(self.scenario, [*self.scenario_overrides, *sensors])
         self.mix_worlds(sensors)  # the worlds load
         self.mix_counts(self.num_envs)

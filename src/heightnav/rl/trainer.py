@@ -26,7 +26,7 @@ import torch
 from ..config import ScenarioConfig
 from ..core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ..core.metrics import summarize
-from ..policies import make, sensor_overrides
+from ..policies import make, sensor_override_args
 from ..policies.astar import PlannerObservations
 from ..policies.base import RecurrentActorCritic
 from ..policies.episodes import run_episodes
@@ -109,7 +109,7 @@ class Trainer:
         if threads:
             torch.set_num_threads(threads)
         # the sensors the network reads, in every world it trains in
-        policy_sensors = [f"{k}={v}" for k, v in sensor_overrides(cfg.policy).items()]
+        policy_sensors = sensor_override_args(cfg.policy)
         self.world: World = build_world(cfg.scenario, [*cfg.scenario_overrides,
                                                         *policy_sensors])
         """The training scenario, compiled once; its envs, network and evaluation share it."""

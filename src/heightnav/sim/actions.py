@@ -35,19 +35,21 @@ def apply_action(v, w, action, delta_speed, delta_rotation, max_speed, max_rotat
 
 @njit(cache=True)
 def nearest_actions(v_des, w_des, v, w, delta_speed, delta_rotation, max_speed,
-                    max_rotation, tie_tolerance=1e-12, forward_only=False):
+                    max_rotation, tie_tolerance=1e-12):
     """Per env, the action whose next commanded (v, w) is closest to (v_des, w_des):
     squared distance with each axis normalized by its limit; costs within
     ``tie_tolerance`` of the best so far count as ties, which go to the lower index
     (planners: rounding noise must not decide; exact recovery of a command: 0).
-    The first four arguments are (B,) arrays, the rest scalars; ``forward_only``: the
-    robot has no reverse (:func:`apply_action`)."""
+    The first four arguments are (B,) arrays, the rest scalars. A robot without reverse
+    needs no argument here: its clipped "slow down" at v = 0 equals "keep" and wins the
+    tie by its lower index, and elsewhere clipping never changes which v is nearest, so
+    the robot executes the same command either way."""
     out = np.empty(v.shape[0], np.int64)
     for b in range(v.shape[0]):
         best, best_cost = 0, 1e300
         for a in range(N_ACTIONS):
             nv, nw = apply_action(v[b], w[b], a, delta_speed, delta_rotation, max_speed,
-                                  max_rotation, forward_only)
+                                  max_rotation)
             cost = ((nv - v_des[b]) / max_speed) ** 2 + ((nw - w_des[b]) / max_rotation) ** 2
             if cost < best_cost - tie_tolerance:
                 best, best_cost = a, cost
@@ -62,4 +64,4 @@ def nearest_action(v_des: float, w_des: float, v: float, w: float, robot,
     return int(nearest_actions(np.array([v_des], float), np.array([w_des], float),
                                np.array([v], float), np.array([w], float), robot.delta_speed,
                                robot.delta_rotation, robot.max_speed, robot.max_rotation,
-                               tie_tolerance, not robot.reverse)[0])
+                               tie_tolerance)[0])
