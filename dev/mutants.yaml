@@ -482,3 +482,23 @@
   find: "        if stamp <= self.acted_stamp:"
   replace: "        if False:"
   tests: [tests/test_ros.py]
+- id: milestone-checkpoints-not-kept
+  file: src/heightnav/rl/trainer.py
+  find: "            if not (every and int(old.stem.split(\"_\")[1]) % every == 0):"
+  replace: "            if True:"
+  tests: [tests/test_rl.py]
+- id: weight-average-without-its-ramp
+  file: src/heightnav/rl/average.py
+  find: "    return min(decay, (1.0 + updates_done) / (10.0 + updates_done))"
+  replace: "    return decay"
+  tests: [tests/test_weight_average.py]
+- id: checkpoint-stores-the-last-weights-as-the-policy
+  file: src/heightnav/rl/trainer.py
+  find: "            \"model\": {k: v.cpu() for k, v in self.policy_net.state_dict().items()},"
+  replace: "            \"model\": {k: v.cpu() for k, v in self.net.state_dict().items()},"
+  tests: [tests/test_weight_average.py]
+- id: resume-trains-the-average
+  file: src/heightnav/rl/trainer.py
+  find: "        self.net.load_state_dict(ckpt.get(\"train_model\", ckpt[\"model\"]))"
+  replace: "        self.net.load_state_dict(ckpt[\"model\"])"
+  tests: [tests/test_weight_average.py]

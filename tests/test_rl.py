@@ -136,6 +136,15 @@ def test_resume_continues_schedule_and_counters(tmp_path):
     assert scenario.world.arena_size == 6 and net.hidden_size == 128
 
 
+def test_milestone_checkpoints_are_kept_beyond_the_last_few(tmp_path):
+    out = tmp_path / "run"
+    cfg = _tiny_config(total_steps=12 * 64, rollout_steps=4, num_envs=16, checkpoint_every=1,
+                       keep_checkpoints=2, keep_every=5, ppo={"num_minibatches": 2, "epochs": 1})
+    Trainer(cfg, out, progress=False).train()
+    kept = sorted(int(p.stem.split("_")[1]) for p in (out / "checkpoints").glob("update_*.pt"))
+    assert kept == [5, 10, 11, 12]
+
+
 def test_bad_checkpoints_give_clear_errors(tmp_path):
     out = tmp_path / "run"
     cfg = _tiny_config(total_steps=128, rollout_steps=8, num_envs=16,

@@ -107,10 +107,18 @@ class TrainConfig:
     worker are a stream of their own)."""
     torch_threads: int = 0
     """torch intra-op threads per worker; 0: the usable cores divided among the workers."""
+    weight_average: float = 0.0
+    """Decay per update of a moving average of the network's weights, which is then the
+    policy: evaluated during training, stored as the checkpoint's model, shipped (0: off;
+    0.99 averages over ~the last 100 updates). Training goes on from the last weights."""
     checkpoint_every: int = 50
     """Write a checkpoint every this many updates (and on Ctrl-C / SIGTERM / the end)."""
     keep_checkpoints: int = 5
     """Numbered checkpoints kept (the paper selects the best of the last five)."""
+    keep_every: int = 0
+    """Also keep, beyond the last ``keep_checkpoints``, every numbered checkpoint whose
+    update is a multiple of this (0: none): the milestones of a long run, e.g. to test
+    it at several budgets."""
     eval_every: int = 200
     """Greedy evaluation on validation seeds every this many updates (0: off)."""
     eval_episodes: int = 100
@@ -139,7 +147,7 @@ class TrainConfig:
             _check(getattr(p, name) >= 0, f"ppo.{name}", getattr(p, name), "must be >= 0")
         for name in ("checkpoint_every", "keep_checkpoints", "log_every", "stats_window"):
             _check(getattr(self, name) >= 1, name, getattr(self, name), "must be >= 1")
-        for name in ("eval_every", "eval_episodes", "torch_threads", "workers"):
+        for name in ("eval_every", "eval_episodes", "torch_threads", "workers", "keep_every"):
             _check(getattr(self, name) >= 0, name, getattr(self, name), "must be >= 0")
         _check(self.workers <= MAX_WORKERS, "workers", self.workers,
                f"must be <= {MAX_WORKERS}")
@@ -147,6 +155,8 @@ class TrainConfig:
             _check(self.num_envs % (self.workers * p.num_minibatches) == 0, "workers",
                    self.workers, f"workers x ppo.num_minibatches must divide num_envs="
                    f"{self.num_envs}")
+        _check(0 <= self.weight_average < 1, "weight_average", self.weight_average,
+               "must be in [0, 1)")
         _check(self.bf16 in ("auto", "on", "off"), "bf16", self.bf16,
                "must be auto, on or off")
         dev = self.device.strip().lower()

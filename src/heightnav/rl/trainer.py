@@ -36,6 +36,7 @@ from ..sim.mixture import MixedNavEnv
 from ..sim.state import REWARD_TERMS
 from ..sim.world import World, build_world, compile_world
 from . import hardware, precision
+from .average import WeightAverage
 from .callbacks import MIX_FIELDS, Callback, default_callbacks
 from .config import TrainConfig, load_train_config
 from .ppo import PPO, RunningStd, TrainingDiverged, prefer_fused
@@ -123,6 +124,11 @@ class Trainer:
         generator = torch.Generator(self.device).manual_seed(cfg.seed + 1000 * rank)
         self.ppo = PPO(net, cfg.ppo, cfg.rollout_steps, self.device, generator,
                        Group(rank, world))  # helpers get their joined group before train()
+        # the policy the run evaluates and stores, when it is an average (rank 0's)
+        self.average = WeightAverage(net, make(cfg.policy, scenario=self.world,
+                                               **cfg.policy_kwargs).to(self.device),
+                                     cfg.weight_average) \
+            if cfg.weight_average and rank == 0 else None
         self.batch_steps = cfg.num_envs * cfg.rollout_steps
         self.num_updates = math.ceil(cfg.total_steps / self.batch_steps)
         self.update = 0
@@ -133,6 +139,8 @@ class Trainer:
         self.recent: deque[dict[str, Any]] = deque(maxlen=cfg.stats_window)
         if init is not None:
             self._load_init(init)
+            if self.average is not None:
+                self.average.net.load_state_dict(self.net.state_dict())
         if ckpt is not None:
             self._restore(ckpt)
         # observations with the A* waypoints / pure-pursuit sub-goals the network reads;
@@ -160,6 +168,11 @@ class Trainer:
     generator = property(lambda self: self.ppo.generator)
     return_std = property(lambda self: self.ppo.return_std)
     bf16 = property(lambda self: self.ppo.bf16)
+
+    @property
+    def policy_net(self) -> RecurrentActorCritic:
+        """The policy the run evaluates and stores: the weights' average, if kept."""
+        return self.average.net if self.average is not None else self.net
 
     @property
     def group(self) -> Group:
@@ -243,6 +256,8 @@ class Trainer:
                 t2 = time.perf_counter()
                 self.update += 1
                 self.global_step += self.batch_steps
+                if self.average is not None:
+                    self.average.update(self.net, self.update)
                 self.wall_time += t2 - t0
                 row = self._log_row(lr, losses, t1 - t0, t2 - t1) if lead else {}
                 for cb in self.callbacks:
@@ -318,7 +333,8 @@ class Trainer:
         """Greedy episodes on validation seeds (never used for training)."""
         n = self.cfg.eval_episodes if episodes is None else episodes
         seeds = VALIDATION_SEED_BASE + np.arange(n)
-        records = run_episodes(self.net, self.world, seeds, num_envs=min(64, n),
+        policy = self.policy_net
+        records = run_episodes(policy, self.world, seeds, num_envs=min(64, n),
                                deterministic=True, shortest_paths=False)
         self.net.train()
         out = summarize(records)
@@ -342,8 +358,10 @@ class Trainer:
         path = save_checkpoint(data, self.ckpt_dir / f"update_{self.update:07d}.pt")
         save_checkpoint(data, self.ckpt_dir / "latest.pt")
         numbered = sorted(self.ckpt_dir.glob("update_*.pt"))
+        every = self.cfg.keep_every
         for old in numbered[: -self.cfg.keep_checkpoints]:
-            old.unlink()
+            if not (every and int(old.stem.split("_")[1]) % every == 0):
+                old.unlink()
         return path
 
     def _worker_state(self) -> dict[str, Any]:
@@ -359,7 +377,11 @@ class Trainer:
         return {
             "config": self.cfg.to_dict(),
             "scenario": self.scenario.to_dict(),
-            "model": {k: v.cpu() for k, v in self.net.state_dict().items()},
+            # the policy (the average, with weight_average); the optimizer's own
+            # weights as train_model when they differ
+            "model": {k: v.cpu() for k, v in self.policy_net.state_dict().items()},
+            **({"train_model": {k: v.cpu() for k, v in self.net.state_dict().items()}}
+               if self.average is not None else {}),
             "optimizer": _to_cpu(self.optimizer.state_dict()),
             "counters": {"update": self.update, "global_step": self.global_step,
                          "episodes_done": self.episodes_done, "next_seed": self.next_seed,
@@ -378,7 +400,10 @@ class Trainer:
         }
 
     def _restore(self, ckpt: dict[str, Any]) -> None:
-        self.net.load_state_dict(ckpt["model"])
+        self.net.load_state_dict(ckpt.get("train_model", ckpt["model"]))
+        if self.average is not None:
+            # a run that had no average starts it from its last weights
+            self.average.net.load_state_dict(ckpt["model"])
         self.optimizer.load_state_dict(ckpt["optimizer"])
         prefer_fused(self.optimizer)
         c = ckpt["counters"]
