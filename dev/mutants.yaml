@@ -502,3 +502,8 @@
   find: "        self.net.load_state_dict(ckpt.get(\"train_model\", ckpt[\"model\"]))"
   replace: "        self.net.load_state_dict(ckpt[\"model\"])"
   tests: [tests/test_weight_average.py]
+- id: sweep-ignores-its-init-weights
+  file: src/heightnav/sweep.py
+  find: "        cmd += [\"--init\", str(trial.init)]"
+  replace: "        pass"
+  tests: [tests/test_sweep.py]

@@ -472,3 +472,45 @@ def test_every_shipped_sweep_spec_validates_its_trials(tmp_path):
     assert any(p.name == "table2_faithful_drl_vo.yaml" for p in specs)
     for path in specs:
         assert trials(load_spec(path), tmp_path / path.stem), path.name
+
+
+def test_trials_start_from_the_specs_init_weights_kept_with_the_sweep(tmp_path):
+    """``init``: per policy, each fresh trial trains from those weights (``--init``); the
+    sweep folder keeps copies, so it goes on (and packs) without the originals."""
+    import pytest
+    import torch
+
+    from heightnav.rl.config import load_train_config
+    from heightnav.rl.trainer import Trainer
+    from heightnav.sweep import SweepError, _spec_for, _train_cmd, pack_sweep, trials
+
+    base = _base(tmp_path, ppo={"num_minibatches": 2, "epochs": 1, "learning_rate": 1e-9},
+                 total_steps=128)
+    start = tmp_path / "start"
+    Trainer(load_train_config(str(base), ["seed=7"]), start, progress=False).train()
+    weights = load_checkpoint(start)["model"]
+    spec = _spec(tmp_path, {"policy": ["height"], "seed": [0]},
+                 init={"height": "start/checkpoints/latest.pt"})
+    out = tmp_path / "sweep"
+    (trial,) = trials(_spec_for(spec, out), out)
+    assert (out / "init_height.pt").read_bytes() == \
+        (start / "checkpoints" / "latest.pt").read_bytes()
+    assert trial.init == (out / "init_height.pt").resolve()
+    cmd = _train_cmd(_spec_for(None, out), trial)
+    assert cmd[cmd.index("--init") + 1] == str(trial.init)
+    import shutil
+    shutil.rmtree(start)
+    proc = _sweep(str(out))
+    log, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, log
+    trained = load_checkpoint(trial.folder)["model"]
+    # one update at a learning rate of 1e-9: the init weights, not seed 0's own
+    assert all(torch.allclose(trained[k], weights[k], atol=1e-6) for k in weights)
+    assert not torch.allclose(trained["actor_out.weight"], Trainer(
+        load_train_config(str(base), ["seed=0"]), tmp_path / "fresh",
+        progress=False).net.state_dict()["actor_out.weight"])
+    pack_sweep(out, tmp_path / "packed")
+    assert (tmp_path / "packed" / "init_height.pt").is_file()
+    bad = _spec(tmp_path, {"policy": ["homogat"]}, init={"height": str(out / "init_height.pt")})
+    with pytest.raises(SweepError, match="no checkpoint for its policy 'homogat'"):
+        trials(_spec_for(bad, tmp_path / "other"), tmp_path / "other")

@@ -10,6 +10,8 @@ A spec (YAML) names a base training config, a grid and, optionally, the evaluati
         ppo.learning_rate: [3e-4]
     eval: {scenarios: all, episodes: 500}
     retries: 2                     # a crashed trial is resumed this many times
+    init: {height: a.pt}           # optional: each trial starts from these weights
+                                   # (``train --init``; one path for all, or per policy)
 
 ``OUT/sweep.yaml`` keeps the spec and ``OUT/base.yaml`` a copy of its base, so ``heightnav
 sweep OUT`` goes on from the folder alone, wherever it is moved. Each trial is an ordinary
@@ -61,6 +63,8 @@ class Trial:
     overrides: list[str]
     folder: Path
     state: dict[str, Any] = field(default_factory=dict)
+    init: Path | None = None
+    """The checkpoint whose weights a fresh run starts from (the spec's ``init``)."""
 
     def load_state(self) -> dict[str, Any]:
         path = self.folder / STATE_FILE
@@ -105,10 +109,10 @@ def load_spec(path: str | Path) -> dict[str, Any]:
         raise SweepError(f"sweep spec {str(path)!r}: invalid YAML: {err}") from None
     if not isinstance(spec, dict):
         raise SweepError(f"sweep spec {str(path)!r}: expected a mapping")
-    unknown = set(spec) - {"base", "grid", "eval", "retries"}
+    unknown = set(spec) - {"base", "grid", "eval", "retries", "init"}
     if unknown:
         raise SweepError(f"sweep spec {str(path)!r}: unknown keys {sorted(unknown)} "
-                         "(base, grid, eval, retries)")
+                         "(base, grid, eval, retries, init)")
     base = spec.get("base")
     if base is not None:
         base_path = Path(base) if Path(base).is_absolute() else path.parent / base
@@ -129,7 +133,35 @@ def load_spec(path: str | Path) -> dict[str, Any]:
     ev = spec.get("eval")
     if ev is not None and (not isinstance(ev, dict) or set(ev) - {"scenarios", "episodes"}):
         raise SweepError(f"sweep spec {str(path)!r}: eval takes scenarios and episodes")
+    if "init" in spec:
+        spec["init"] = _resolve_init(spec["init"], path)
     return spec
+
+
+def _resolve_init(init: Any, spec_path: Path) -> str | dict[str, str]:
+    """The spec's ``init`` (a checkpoint path, or policy -> path) with each path resolved
+    against the spec's folder and checked to exist."""
+    def one(value: Any, what: str) -> str:
+        if not isinstance(value, str) or not value:
+            raise SweepError(f"sweep spec {str(spec_path)!r}: {what} must be a checkpoint "
+                             f"path, got {value!r}")
+        p = Path(value) if Path(value).is_absolute() else spec_path.parent / value
+        if not p.is_file():
+            raise SweepError(f"sweep spec {str(spec_path)!r}: {what} {value!r} does not exist")
+        return str(p.resolve())
+
+    if isinstance(init, dict):
+        if not init:
+            raise SweepError(f"sweep spec {str(spec_path)!r}: init is an empty mapping")
+        return {str(k): one(v, f"init of {k}") for k, v in init.items()}
+    return one(init, "init")
+
+
+def _init_copies(init: str | dict[str, str]) -> dict[str, str]:
+    """The file name each init checkpoint is stored under in the sweep folder."""
+    if isinstance(init, dict):
+        return {src: f"init_{policy}.pt" for policy, src in init.items()}
+    return {init: "init.pt"}
 
 
 def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
@@ -156,10 +188,17 @@ def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
                        key=lambda kv: {"policy": 0, "seed": 1}.get(kv[0], 2))
         name = "-".join(_name_part(k, v) for k, v in named) or "run"
         try:
-            load_train_config(spec.get("base"), overrides)
+            policy = load_train_config(spec.get("base"), overrides).policy
         except Exception as err:  # the config module's own errors name the field
             raise SweepError(f"trial {name}: {err}") from None
-        out_trials.append(Trial(name, overrides, out / name))
+        init = spec.get("init")
+        if isinstance(init, dict):
+            if policy not in init:
+                raise SweepError(f"trial {name}: init names no checkpoint for its policy "
+                                 f"{policy!r} (it has {', '.join(init)})")
+            init = init[policy]
+        out_trials.append(Trial(name, overrides, out / name,
+                                init=Path(init) if init else None))
     names = [t.name for t in out_trials]
     if len(set(names)) != len(names):
         raise SweepError("two trials would share a folder name: make the grid values distinct")
@@ -300,6 +339,8 @@ def _train_cmd(spec: dict[str, Any], trial: Trial) -> list[str]:
     cmd = [*base, "--out", str(trial.folder)]
     if spec.get("base"):
         cmd += ["--config", spec["base"]]
+    if trial.init is not None:
+        cmd += ["--init", str(trial.init)]
     return [*cmd, "--set", *trial.overrides] if trial.overrides else cmd
 
 
@@ -443,6 +484,12 @@ def _spec_for(spec_path: str | Path | None, out: Path) -> dict[str, Any]:
             # machine (and later trials train with the settings the first ones had)
             shutil.copyfile(spec["base"], out / BASE_COPY)
             kept["base"] = BASE_COPY
+        if spec.get("init"):  # the starting weights too
+            names = _init_copies(spec["init"])
+            for src, name in names.items():
+                shutil.copyfile(src, out / name)
+            kept["init"] = {k: names[v] for k, v in spec["init"].items()} \
+                if isinstance(spec["init"], dict) else names[spec["init"]]
         stored.write_text(yaml.safe_dump(kept, sort_keys=False))
     return load_spec(stored)
 
@@ -450,9 +497,17 @@ def _spec_for(spec_path: str | Path | None, out: Path) -> dict[str, Any]:
 def _same_sweep(spec: dict[str, Any]) -> dict[str, Any]:
     """A spec with its base replaced by the base's settings, for comparing two specs
     whose bases are different files (the one given and the sweep folder's copy)."""
-    if not spec.get("base"):
-        return spec
-    return {**spec, "base": yaml.safe_load(Path(spec["base"]).read_text())}
+    import hashlib
+
+    same = dict(spec)
+    if spec.get("base"):
+        same["base"] = yaml.safe_load(Path(spec["base"]).read_text())
+    if spec.get("init"):  # the weights, wherever they are stored
+        digest = lambda p: hashlib.sha256(Path(p).read_bytes()).hexdigest()  # noqa: E731
+        init = spec["init"]
+        same["init"] = {k: digest(v) for k, v in init.items()} \
+            if isinstance(init, dict) else digest(init)
+    return same
 
 
 def evaluate_trial(spec: dict[str, Any], t: Trial) -> Path:
@@ -547,7 +602,8 @@ def pack_sweep(out: str | Path, dest: str | Path) -> list[str]:
     if stored.exists() and _same_sweep(load_spec(stored)) != _same_sweep(spec):
         raise SweepError(f"--pack {dest}: it holds another sweep ({stored})")
     dest.mkdir(parents=True, exist_ok=True)
-    for name in (SPEC_COPY, BASE_COPY):
+    inits = list(_init_copies(spec["init"]).values()) if spec.get("init") else []
+    for name in (SPEC_COPY, BASE_COPY, *inits):
         if (out / name).exists():
             shutil.copyfile(out / name, dest / name)
     lines = []
