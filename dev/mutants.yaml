@@ -506,4 +506,4 @@
   file: src/heightnav/sweep.py
   find: "        cmd += [\"--init\", str(trial.init)]"
   replace: "        pass"
-  tests: [tests/test_sweep.py]
+  tests: [tests/test_sweep.py::test_trials_start_from_the_specs_init_weights_kept_with_the_sweep]
