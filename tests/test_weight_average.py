@@ -1,7 +1,6 @@
 """Weight averaging (``weight_average``): the moving average the trainer keeps, stores as
 the policy and evaluates; resume continues it exactly."""
 
-import numpy as np
 import pytest
 import torch
 from torch import nn
@@ -78,6 +77,16 @@ def test_the_trainer_stores_and_evaluates_the_average_of_its_updates(tmp_path):
     assert trainer.policy_net is trainer.average.net
 
 
+def _check_one_more_update_averages(trainer, before, update):
+    """After one more update the stored policy is the average's step from ``before``."""
+    trainer.train(max_updates=1)
+    after = load_checkpoint(trainer.out / "checkpoints" / "latest.pt")
+    d = average_decay(0.9, update)
+    for n, v in after["model"].items():
+        expected = d * before[n] + (1 - d) * after["train_model"][n]
+        torch.testing.assert_close(v, expected, rtol=1e-6, atol=1e-7)
+
+
 def test_a_resumed_run_continues_the_average_and_trains_the_last_weights(tmp_path):
     # (a resumed run restarts its episodes, so it is not the uninterrupted run bit for bit)
     torch.set_num_threads(1)
@@ -88,12 +97,7 @@ def test_a_resumed_run_continues_the_average_and_trains_the_last_weights(tmp_pat
         assert torch.equal(v, stopped["model"][n])
     for n, v in resumed.net.state_dict().items():
         assert torch.equal(v, stopped["train_model"][n])
-    resumed.train(max_updates=1)
-    after = load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")
-    d = average_decay(0.9, 4)
-    for n, v in after["model"].items():
-        expected = d * stopped["model"][n] + (1 - d) * after["train_model"][n]
-        torch.testing.assert_close(v, expected, rtol=1e-6, atol=1e-7)
+    _check_one_more_update_averages(resumed, stopped["model"], 4)
 
 
 def test_a_run_without_an_average_resumes_with_one_started_from_its_weights(tmp_path):
@@ -106,12 +110,7 @@ def test_a_run_without_an_average_resumes_with_one_started_from_its_weights(tmp_
                       progress=False, resume_overrides=["weight_average=0.9"])
     for n, v in resumed.average.net.state_dict().items():
         assert torch.equal(v, plain["model"][n])
-    resumed.train(max_updates=1)
-    after = load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")
-    d = average_decay(0.9, 3)
-    for n, v in after["model"].items():
-        expected = d * plain["model"][n] + (1 - d) * after["train_model"][n]
-        np.testing.assert_allclose(v.numpy(), expected.numpy(), rtol=1e-6, atol=1e-7)
+    _check_one_more_update_averages(resumed, plain["model"], 3)
 
 
 def test_a_bad_setting_names_the_field():
