@@ -158,10 +158,10 @@ def _resolve_init(init: Any, spec_path: Path) -> str | dict[str, str]:
 
 
 def _init_copies(init: str | dict[str, str]) -> dict[str, str]:
-    """The file name each init checkpoint is stored under in the sweep folder."""
+    """Each init checkpoint's file name in the sweep folder -> its path."""
     if isinstance(init, dict):
-        return {src: f"init_{policy}.pt" for policy, src in init.items()}
-    return {init: "init.pt"}
+        return {f"init_{policy}.pt": src for policy, src in init.items()}
+    return {"init.pt": init}
 
 
 def trials(spec: dict[str, Any], out: Path) -> list[Trial]:
@@ -485,11 +485,10 @@ def _spec_for(spec_path: str | Path | None, out: Path) -> dict[str, Any]:
             shutil.copyfile(spec["base"], out / BASE_COPY)
             kept["base"] = BASE_COPY
         if spec.get("init"):  # the starting weights too
-            names = _init_copies(spec["init"])
-            for src, name in names.items():
+            for name, src in _init_copies(spec["init"]).items():
                 shutil.copyfile(src, out / name)
-            kept["init"] = {k: names[v] for k, v in spec["init"].items()} \
-                if isinstance(spec["init"], dict) else names[spec["init"]]
+            kept["init"] = {k: f"init_{k}.pt" for k in spec["init"]} \
+                if isinstance(spec["init"], dict) else "init.pt"
         stored.write_text(yaml.safe_dump(kept, sort_keys=False))
     return load_spec(stored)
 
@@ -602,7 +601,7 @@ def pack_sweep(out: str | Path, dest: str | Path) -> list[str]:
     if stored.exists() and _same_sweep(load_spec(stored)) != _same_sweep(spec):
         raise SweepError(f"--pack {dest}: it holds another sweep ({stored})")
     dest.mkdir(parents=True, exist_ok=True)
-    inits = list(_init_copies(spec["init"]).values()) if spec.get("init") else []
+    inits = list(_init_copies(spec["init"])) if spec.get("init") else []
     for name in (SPEC_COPY, BASE_COPY, *inits):
         if (out / name).exists():
             shutil.copyfile(out / name, dest / name)

@@ -333,8 +333,7 @@ class Trainer:
         """Greedy episodes on validation seeds (never used for training)."""
         n = self.cfg.eval_episodes if episodes is None else episodes
         seeds = VALIDATION_SEED_BASE + np.arange(n)
-        policy = self.policy_net
-        records = run_episodes(policy, self.world, seeds, num_envs=min(64, n),
+        records = run_episodes(self.policy_net, self.world, seeds, num_envs=min(64, n),
                                deterministic=True, shortest_paths=False)
         self.net.train()
         out = summarize(records)
